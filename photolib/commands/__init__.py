@@ -1,0 +1,1 @@
+"""Subcommands of ``python -m photolib``; one module each (see photolib.cli)."""

@@ -1,0 +1,81 @@
+"""Run-time access to the generated conditions (numpy only, no sympy).
+
+A relative-control item names a catalogue entry and its points in order
+(point 1, point 2, ...).  :func:`instances` expands the paper's instance
+pattern (points 1..k shared, one instance per further point i) into index
+arrays, and :func:`evaluate` calls the generated function for all instances
+of one item at once.
+"""
+import importlib
+
+import numpy as np
+
+from .generated import SPECS
+
+__all__ = ["SPECS", "spec", "function", "instances", "evaluate", "general_line_rows"]
+
+
+def spec(name):
+    """The generated SPECS entry of a catalogue condition."""
+    try:
+        return SPECS[name]
+    except KeyError:
+        raise KeyError(f"unknown condition {name!r}; known: {', '.join(sorted(SPECS))}") from None
+
+
+def function(name):
+    """The generated function of a catalogue condition."""
+    family = next(f for f, specs in _family_specs().items() if name in specs)
+    return getattr(importlib.import_module(f"photolib.generated.{family}"), name)
+
+
+def _family_specs():
+    from . import generated
+    return {f: getattr(generated, f).SPECS for f in generated.FAMILIES}
+
+
+def point_blocks(name):
+    """Names of the point-like blocks (object, model or camera positions) in order."""
+    return [b for b, role, size in spec(name)["blocks"]
+            if role in ("object_point", "model_point", "camera_station")]
+
+
+def instances(name, n_points):
+    """Index array (instances, point blocks) into an item's n points.
+
+    Raises ValueError when n is below the entry's minimum.
+    """
+    s = spec(name)
+    arity = len(point_blocks(name))
+    if n_points < s["min_points"]:
+        raise ValueError(f"Eq. ({s['eq']}) {name}: needs at least {s['min_points']} points, got {n_points}")
+    if not s["repeat"]:
+        if n_points != arity:
+            raise ValueError(f"Eq. ({s['eq']}) {name}: takes exactly {arity} points, got {n_points}")
+        return np.arange(arity)[None, :]
+    shared = s["shared"]
+    further = np.arange(shared, n_points)
+    head = np.broadcast_to(np.arange(shared), (len(further), shared))
+    return np.column_stack([head, further]).astype(int)
+
+
+def general_line_rows(point_1, point_2):
+    """Rows of the cross product kept for Eq. (44)-(46) (see the catalogue note).
+
+    For each instance, the two rows orthogonal to the largest component of
+    P2 - P1; returns an index array of shape (N, 2).
+    """
+    d = np.abs(np.asarray(point_2, float) - np.asarray(point_1, float))
+    dominant = np.argmax(d.reshape(-1, 3), axis=1)
+    keep = np.array([[1, 2], [0, 2], [0, 1]])
+    return keep[dominant]
+
+
+def evaluate(name, *arrays):
+    """(F, J) of ``name`` with the rank-deficient rows of Eq. (44) removed."""
+    F, J = function(name)(*arrays)
+    if name == "general_line":
+        rows = general_line_rows(arrays[0], arrays[1])
+        F = np.take_along_axis(F, rows, axis=-1)
+        J = {k: np.take_along_axis(v, rows[..., None], axis=-2) for k, v in J.items()}
+    return F, J

@@ -1,0 +1,11 @@
+"""Generated numeric code (numpy only). Do not edit: run `python -m photolib codegen`."""
+from . import collinearity
+from . import distances
+from . import planes
+from . import lines
+from . import angles
+from . import shapes
+from . import sequential
+
+FAMILIES = ('collinearity', 'distances', 'planes', 'lines', 'angles', 'shapes', 'sequential',)
+SPECS = {name: spec for family in FAMILIES for name, spec in globals()[family].SPECS.items()}

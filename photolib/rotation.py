@@ -1,0 +1,97 @@
+"""Rotations of the paper, stated once.
+
+Conventions (see notebooks/00_conventions.ipynb):
+
+* Object space is right-handed with Z up.
+* Each elementary matrix is the paper's *passive* (coordinate-axes) rotation:
+  ``R_omega`` turns the axes by omega about x, ``R_phi`` by phi about y,
+  ``R_kappa`` by kappa about z, exactly as printed in Eq. (13), (15), (23).
+  Applied to coordinates, ``x' = R x``.
+* The full sequential product is ``R = R_kappa @ R_phi @ R_omega`` (omega
+  first, kappa last).  It is used both for the photos (collinearity,
+  Eq. (26): photo ~ R (X - Xc)) and for absolute orientation
+  (Eq. (1): X = s R x + C), so Eq. (13) is this product with phi = 0 and
+  Eq. (15) with kappa = 0.
+* The rotation by alpha about a directed line with direction cosines
+  (lambda, mu, gamma), Eq. (5), is the *active* right-handed rotation of
+  vectors (Rodrigues).  The printed Eq. (5) has a sign error in element
+  (3, 1); the corrected matrix is used (see the catalogue's errata).
+"""
+import numpy as np
+
+__all__ = [
+    "rotation_omega", "rotation_phi", "rotation_kappa", "rotation_opk",
+    "rotation_about_line", "opk_from_matrix", "axis_angle_from_matrix",
+    "is_rotation",
+]
+
+
+def rotation_omega(omega):
+    """Passive rotation by omega about the x-axis (right factor of Eq. (13), (15))."""
+    c, s = np.cos(omega), np.sin(omega)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]])
+
+
+def rotation_phi(phi):
+    """Passive rotation by phi about the y-axis (left factor of Eq. (15))."""
+    c, s = np.cos(phi), np.sin(phi)
+    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+
+
+def rotation_kappa(kappa):
+    """Passive rotation by kappa about the z-axis (Eq. (23), left factor of Eq. (13))."""
+    c, s = np.cos(kappa), np.sin(kappa)
+    return np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rotation_opk(omega, phi, kappa):
+    """Sequential product R = R_kappa R_phi R_omega used in Eq. (1) and (26)."""
+    return rotation_kappa(kappa) @ rotation_phi(phi) @ rotation_omega(omega)
+
+
+def rotation_about_line(direction, alpha):
+    """Rotation by alpha about a directed line, Eq. (5) (corrected element (3, 1)).
+
+    ``direction`` holds (lambda, mu, gamma); it is normalised, Eq. (6).
+    """
+    d = np.asarray(direction, dtype=float)
+    norm = np.linalg.norm(d)
+    if not np.isfinite(norm) or norm == 0.0:
+        raise ValueError(f"rotation_about_line: direction {d} has no length")
+    lam, mu, gam = d / norm
+    c, s = np.cos(alpha), np.sin(alpha)
+    v = 1.0 - c
+    return np.array([
+        [lam * lam * v + c, lam * mu * v - gam * s, lam * gam * v + mu * s],
+        [lam * mu * v + gam * s, mu * mu * v + c, mu * gam * v - lam * s],
+        [lam * gam * v - mu * s, mu * gam * v + lam * s, gam * gam * v + c],
+    ])
+
+
+def opk_from_matrix(R):
+    """(omega, phi, kappa) with R = R_kappa R_phi R_omega; phi in [-pi/2, pi/2]."""
+    R = np.asarray(R, dtype=float)
+    phi = np.arcsin(np.clip(R[2, 0], -1.0, 1.0))
+    omega = np.arctan2(-R[2, 1], R[2, 2])
+    kappa = np.arctan2(-R[1, 0], R[0, 0])
+    return float(omega), float(phi), float(kappa)
+
+
+def axis_angle_from_matrix(R):
+    """Direction cosines and angle alpha in [0, pi] with R = rotation_about_line(d, alpha)."""
+    R = np.asarray(R, dtype=float)
+    alpha = np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))
+    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if np.linalg.norm(axis) < 1e-12:
+        if alpha < 1e-6:
+            return np.array([0.0, 0.0, 1.0]), 0.0
+        # alpha = pi: axis from the symmetric part R = 2 d d^T - I
+        column = np.argmax(np.diag(R))
+        axis = (R[:, column] + np.eye(3)[:, column])
+    return axis / np.linalg.norm(axis), float(alpha)
+
+
+def is_rotation(R, tol=1e-12):
+    """True when R is orthogonal with determinant +1 (within tol)."""
+    R = np.asarray(R, dtype=float)
+    return bool(np.allclose(R @ R.T, np.eye(3), atol=tol) and abs(np.linalg.det(R) - 1.0) < tol * 10)

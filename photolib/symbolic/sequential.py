@@ -1,0 +1,190 @@
+"""Conditions of the sequential system: absolute orientation, Eq. (1)-(25).
+
+Model coordinates (x, y, z) of a relatively oriented model are the
+observations here; the unknowns are the absolute-orientation parameters
+that each case of the paper solves for.
+"""
+import sympy as sp
+
+from .core import Block, Condition, point
+from .rotation import R_kappa, R_line, R_omega, R_opk, R_phi
+
+s, omega, phi, kappa = sp.symbols("s omega phi kappa", real=True)
+Cx, Cy, Cz = sp.symbols("C_x C_y C_z", real=True)
+alpha, beta, tau = sp.symbols("alpha beta tau", real=True)
+
+m1, m2, mi, mr, mt = (point(f"model_{k}", k, role="model_point") for k in ("1", "2", "i", "r", "t"))
+model = point("model_point", "m", role="model_point")
+d1i = sp.Matrix(mi.symbols) - sp.Matrix(m1.symbols)
+
+
+def _angles(*symbols):
+    return Block("orientation", "orientation", tuple(symbols))
+
+
+def _absolute_control():
+    X = Block("control_point", "observation", sp.symbols("X Y Z", real=True))
+    F = s * R_opk(omega, phi, kappa) * sp.Matrix(model.symbols) + sp.Matrix([Cx, Cy, Cz]) - sp.Matrix(X.symbols)
+    return Condition(
+        eq="1", name="absolute_control", family="sequential", kind="sequential",
+        title="similarity transformation X = s R x + C of a model point",
+        blocks=[_angles(s, omega, phi, kappa, Cx, Cy, Cz), model, X], expression=F,
+        count="3 per full control point, 1 per known coordinate",
+        independent=lambda n: 3 * n, min_points=1, shared=1,
+        doc=("Eq. (1): F = s R(omega, phi, kappa) x + C - X, R = R_kappa R_phi R_omega. "
+             "With X = 0 the value is the transformed point, and the Jacobians give the "
+             "chain rule for any condition written in object space."),
+    )
+
+
+def _scale_from_distance():
+    D = Block("known_distance", "observation", (sp.Symbol("D", positive=True),))
+    diff = sp.Matrix(mr.symbols) - sp.Matrix(mt.symbols)
+    F = sp.Matrix([s - D.symbols[0] / sp.sqrt(diff.dot(diff))])
+    return Condition(
+        eq="2-4", name="scale_from_distance", family="sequential", kind="sequential",
+        title="scale s from a known distance D and its model length d",
+        blocks=[_angles(s), mr, mt, D], expression=F,
+        count="1 per known distance", independent=lambda n: 1, min_points=2, shared=2,
+        doc=("Eq. (2): s = (1/n) sum D_i/d_i with d_i from Eq. (3) (base, camera stations) "
+             "or Eq. (4) (points r, t). Each distance gives F = s - D/d = 0; equal weights "
+             "give the plain mean of Eq. (2), weights 1/sigma^2(D/d) the weighted mean."),
+    )
+
+
+def _vertical_plane_trace():
+    R = R_line(sp.cos(beta), sp.sin(beta), 0, alpha)
+    xp = R * d1i
+    F = sp.Matrix([sp.simplify(xp[1] * sp.cos(beta) - xp[0] * sp.sin(beta))])
+    return Condition(
+        eq="5-12", name="vertical_plane_trace", family="sequential", kind="sequential",
+        title="one vertical plane: rotation alpha about its trace at azimuth beta",
+        blocks=[_angles(alpha, beta), m1, mi], expression=F,
+        count="n - 1 for n >= 3 points; unknowns alpha, beta",
+        independent=lambda n: n - 1, min_points=3, shared=1, repeat=True,
+        doc=("Eq. (12): (xi - x1) cos(alpha) sin(beta) - (yi - y1) cos(alpha) cos(beta) "
+             "+ (zi - z1) sin(alpha) = 0, from Eq. (8) in Eq. (11), derived here as "
+             "(y'i - y'1) cos(beta) - (x'i - x'1) sin(beta) with x' = R(alpha, beta) x."),
+        printed=(r"R_{31} = \lambda\gamma(1 - \cos\alpha) + \mu \sin\alpha"),
+        note=("Eq. (5) prints element (3, 1) as lambda gamma (1 - cos alpha) + mu sin alpha; "
+              "the rotation about a directed line needs - mu sin alpha (the printed matrix "
+              "is not orthogonal). Eq. (8) and (12) are consistent with the corrected sign."),
+    )
+
+
+def _vertical_plane_parallel(eq, name, axis):
+    if axis == "XZ":
+        R = R_kappa(kappa) * R_omega(omega)
+        F, angles, row = sp.Matrix([(R * d1i)[1]]), _angles(omega, kappa), "y'"
+    else:
+        R = R_kappa(kappa) * R_phi(phi)
+        F, angles, row = sp.Matrix([(R * d1i)[0]]), _angles(phi, kappa), "x'"
+    return Condition(
+        eq=eq, name=name, family="sequential", kind="sequential",
+        title=f"vertical plane parallel to the {axis}-plane: {row} constant",
+        blocks=[angles, m1, mi], expression=F,
+        count=f"n - 1 for n >= 3 points; unknowns {', '.join(map(str, angles.symbols))}",
+        independent=lambda n: n - 1, min_points=3, shared=1, repeat=True,
+        doc=(f"Eq. (14): {row}_i - {row}_1 = 0 with x' = R x. "
+             + ("R = R_kappa R_omega, Eq. (13): -(xi - x1) sin(kappa) + (yi - y1) cos(omega) "
+                "cos(kappa) + (zi - z1) sin(omega) cos(kappa) = 0."
+                if axis == "XZ" else
+                "The paper leaves this case to the reader ('similar derivation'). The "
+                "rotation about the plane's normal (x) is the one the plane cannot fix, "
+                "so R = R_kappa R_phi is used, not R_kappa R_omega.")),
+        note=("" if axis == "XZ" else
+              "Derived, not printed: for the YZ-plane the unknowns are phi and kappa; with "
+              "omega and kappa (the XZ recipe) the normal equations are singular."),
+    )
+
+
+def _level(eq, name, title, rows, blocks, count, independent, min_points, shared, doc):
+    R = R_phi(phi) * R_omega(omega)
+    return Condition(
+        eq=eq, name=name, family="sequential", kind="sequential", title=title,
+        blocks=[_angles(omega, phi), *blocks], expression=rows(R),
+        count=count, independent=independent, min_points=min_points,
+        shared=shared, repeat=True, doc=doc)
+
+
+def _vertical_planes_level():
+    d2i = sp.Matrix(mi.symbols) - sp.Matrix(m2.symbols)
+
+    def rows(R):
+        a, b = R * d1i, R * d2i
+        return sp.Matrix([b[0] * a[1] - a[0] * b[1]])
+    return _level("15-17", "vertical_planes_level", "several vertical planes: omega and phi",
+                  rows, [m1, m2, mi], "n_k - 2 per plane with n_k >= 3 points; needs two non-parallel planes",
+                  lambda n: n - 2, 3, 2,
+                  "Eq. (16): (x'i - x'2)(y'i - y'1) - (x'i - x'1)(y'i - y'2) = 0, "
+                  "x', y' by rows r1, r2 of R = R_phi R_omega, Eq. (15), (17).")
+
+
+def _horizontal_plane_level():
+    return _level("18-19", "horizontal_plane_level", "horizontal plane(s): omega and phi",
+                  lambda R: sp.Matrix([(R * d1i)[2]]), [m1, mi], "n - 1 per plane, n >= 3 points",
+                  lambda n: n - 1, 3, 1,
+                  "Eq. (18): z'i - z'1 = 0 with z' = r3 (x, y, z), Eq. (19); point 1 is the "
+                  "first point of each plane.")
+
+
+def _vertical_line_level():
+    return _level("20-21", "vertical_line_level", "vertical line(s): omega and phi",
+                  lambda R: sp.Matrix([(R * d1i)[0], (R * d1i)[1]]), [m1, mi],
+                  "2(n - 1) per line, n >= 2 points", lambda n: 2 * (n - 1), 2, 1,
+                  "Eq. (21): x'i - x'1 = 0, y'i - y'1 = 0 with x', y' of Eq. (17).")
+
+
+def _horizontal_lines_level():
+    return _level("22", "horizontal_lines_level", "two or more non-parallel horizontal lines: omega and phi",
+                  lambda R: sp.Matrix([(R * d1i)[2]]), [m1, mi],
+                  "n - 1 per line, n >= 2 points; needs two non-parallel lines",
+                  lambda n: n - 1, 2, 1,
+                  "Eq. (22) with R = R_phi R_omega, Eq. (15): z'i - z'1 = 0 for the points of "
+                  "each line, each line with its own point 1.")
+
+
+def _horizontal_line_single_rotation():
+    beta0 = Block("trace_azimuth", "constant", (sp.Symbol("beta_0", real=True),))
+    b0 = beta0.symbols[0]
+    R = R_line(-sp.sin(b0), sp.cos(b0), 0, tau)
+    return Condition(
+        eq="22", name="horizontal_line_single_rotation", family="sequential", kind="sequential",
+        title="one horizontal line: single rotation tau about the horizontal normal of its plan",
+        blocks=[_angles(tau), m1, mi, beta0], expression=sp.Matrix([(R * d1i)[2]]),
+        count="n - 1 for n >= 2 points; unknown tau", independent=lambda n: n - 1,
+        min_points=2, shared=1, repeat=True,
+        doc=("Eq. (22): z'i - z'1 = 0 with x' = R x, R the rotation by tau about the line "
+             "through the origin perpendicular to the plan of the line (azimuth beta_0 of "
+             "the plan, Eq. (5) with lambda = -sin(beta_0), mu = cos(beta_0), gamma = 0)."),
+    )
+
+
+def _azimuth(axis):
+    leveled1, leveledi = (point(f"leveled_{k}", f"{k}p", role="model_point") for k in ("1", "i"))
+    d = sp.Matrix(leveledi.symbols) - sp.Matrix(leveled1.symbols)
+    Xp = R_kappa(kappa) * d
+    F = sp.Matrix([Xp[0] if axis == "Y" else Xp[1]])
+    other = "X" if axis == "Y" else "Y"
+    return Condition(
+        eq="23-25", name=f"azimuth_side_along_{axis}", family="sequential", kind="sequential",
+        title=f"azimuth kappa: one side of a horizontal angle along the {axis}-axis",
+        blocks=[_angles(kappa), leveled1, leveledi], expression=F,
+        count="n - 1 for n >= 2 points on the side; unknown kappa",
+        independent=lambda n: n - 1, min_points=2, shared=1, repeat=True,
+        doc=(f"Eq. (24): {other}'i - {other}'1 = 0 with X' = R_kappa x', Eq. (23), x' the "
+             "levelled coordinates. Two points give Eq. (25), "
+             + ("tan(kappa) = -(x'2 - x'1)/(y'2 - y'1)." if axis == "Y" else
+                "tan(kappa) = (y'2 - y'1)/(x'2 - x'1) (derived; the paper prints only the Y case).")
+             + " kappa and kappa + pi both satisfy it; the direction of the side decides."),
+    )
+
+
+CONDITIONS = [
+    _absolute_control(), _scale_from_distance(), _vertical_plane_trace(),
+    _vertical_plane_parallel("13-14", "vertical_plane_parallel_XZ", "XZ"),
+    _vertical_plane_parallel("14", "vertical_plane_parallel_YZ", "YZ"),
+    _vertical_planes_level(), _horizontal_plane_level(), _vertical_line_level(),
+    _horizontal_line_single_rotation(), _horizontal_lines_level(),
+    _azimuth("Y"), _azimuth("X"),
+]

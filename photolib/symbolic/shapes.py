@@ -1,0 +1,85 @@
+"""Known shapes without distinct points: sphere and circle, Eq. (50)-(54)."""
+import sympy as sp
+
+from .core import Block, Condition, point
+
+pj = point("point_j", "j")
+p1, p2, p3, p4, pi = (point(f"point_{k}", k) for k in ("1", "2", "3", "4", "i"))
+a, b, c, d = sp.symbols("a b c d", real=True)
+X0, Y0, Z0, R = sp.symbols("X_0 Y_0 Z_0 R", real=True)
+sphere = Block("sphere", "shape", (a, b, c, d))
+circle = Block("circle", "shape", (X0, Y0, Z0, R))
+
+
+def _sphere():
+    X, Y, Z = pj.symbols
+    F = sp.Matrix([X**2 + Y**2 + Z**2 - 2 * a * X - 2 * b * Y - 2 * c * Z - d])
+    return Condition(
+        eq="50,52", name="sphere", family="shapes", kind="shape",
+        title="point j on the sphere (a, b, c, d)",
+        blocks=[pj, sphere], expression=F,
+        count="n equations with 4 shape parameters: n - 4 net conditions, n >= 5",
+        independent=lambda n: n, net=lambda n: n - 4, min_points=5, shared=0, repeat=True,
+        doc=("Eq. (50): X^2 + Y^2 + Z^2 - 2aX - 2bY - 2cZ - d = 0, written for every "
+             "point, with the centre (a, b, c) and radius sqrt(a^2 + b^2 + c^2 + d) as "
+             "extra parameters; linearized C1 Delta + C2 Delta' = G0, Eq. (52)."),
+        printed=r"C_1 \Delta + C_2 \Delta' = G^0 \quad (5,15)\,(15,1)\,(5,4)\,(4,1)\,(6,1)",
+        note=("The dimensions printed under Eq. (52) end with (6,1); for five points "
+              "G0 has five rows, (5,1)."),
+    )
+
+
+def _sphere_five_points():
+    rows = [[sum(s**2 for s in p.symbols), *p.symbols, 1] for p in (p1, p2, p3, p4, pi)]
+    F = sp.Matrix([sp.Matrix(rows).det()])
+    return Condition(
+        eq="51", name="sphere_five_points", family="shapes", kind="constraint",
+        title="point i on the sphere through points 1-4 (shape parameters eliminated)",
+        blocks=[p1, p2, p3, p4, pi], expression=F,
+        count="n - 4 for n >= 5 points (1-4 not coplanar)",
+        independent=lambda n: n - 4, min_points=5, shared=4, repeat=True,
+        doc=("Eq. (51) eliminates a, b, c, d with the inverse of the 4x4 matrix of "
+             "points 1-4. Multiplied by that matrix's determinant it is the 5x5 "
+             "determinant det[[X^2+Y^2+Z^2, X, Y, Z, 1]] = 0 over points 1-4 and i, "
+             "which is generated here: the same condition, polynomial, no inverse."),
+        note=("Generated as the equivalent determinant (Eq. (51) times det M, M the 4x4 "
+              "matrix of Eq. (51)); the printed form agrees with it wherever M is regular."),
+    )
+
+
+def _circle_point():
+    X, Y, Z = pj.symbols
+    F = sp.Matrix([(X - X0)**2 + (Y - Y0)**2 + (Z - Z0)**2 - R**2])
+    return Condition(
+        eq="53", name="circle_point", family="shapes", kind="shape",
+        title="point j at distance R from the circle's centre (X0, Y0, Z0)",
+        blocks=[pj, circle], expression=F,
+        count="n equations, one per point (with Eq. (54): 2n - 6 net conditions)",
+        independent=lambda n: n, min_points=3, shared=0, repeat=True,
+        doc="Eq. (53): (X - X0)^2 + (Y - Y0)^2 + (Z - Z0)^2 - R^2 = 0 for every point.",
+    )
+
+
+def _circle_plane():
+    rows = [[s - o for s, o in zip(p.symbols, (X0, Y0, Z0))] for p in (p1, p2, pi)]
+    F = sp.Matrix([sp.Matrix(rows).det()])
+    return Condition(
+        eq="54", name="circle_plane", family="shapes", kind="shape",
+        title="points 1, 2, i and the circle's centre coplanar",
+        blocks=[p1, p2, pi, circle], expression=F,
+        count="n - 2 for n >= 3 points (i = 3..n); with Eq. (53): 2n - 2 equations, 2n - 6 net",
+        independent=lambda n: n - 2, net=lambda n: 2 * n - 6, min_points=3,
+        shared=2, repeat=True,
+        doc=("Eq. (54): det[[X1-X0, Y1-Y0, Z1-Z0], [X2-X0, Y2-Y0, Z2-Z0], "
+             "[Xi-X0, Yi-Y0, Zi-Z0]] = 0, written for i = 3 and for every further point."),
+        printed=(r"\begin{vmatrix} \dots \\ (X_3 - Y_0) & (Y_3 - Y_0) & (Z_3 - Z_0)"
+                 r"\end{vmatrix} = 0 \text{ for points 1, 2, 3 only}"),
+        note=("Two departures. (a) Printed element (3, 1) reads (X_3 - Y_0); it must be "
+              "(X_3 - X_0). (b) The paper writes Eq. (54) once, for points 1, 2, 3, and "
+              "only Eq. (53) for every further point: that puts the point on a sphere, "
+              "not on the circle, so each further point lacks one condition (n - 3 net "
+              "instead of 2n - 6). The code writes Eq. (54) for every point i >= 3."),
+    )
+
+
+CONDITIONS = [_sphere(), _sphere_five_points(), _circle_point(), _circle_plane()]

@@ -1,0 +1,1 @@
+"""Sections of ``python -m photolib tour``, one module each (see photolib.commands.tour)."""
