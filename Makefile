@@ -18,7 +18,7 @@ tour: $(STAMP)      ## the main job: every paper case end to end, figures into f
 
 test: $(STAMP)      ## unit tests and every notebook under strict nbval
 	MPLBACKEND=Agg $(PY) -m pytest tests
-	$(PY) -m pytest --nbval --nbval-current-env --sanitize-with tests/nbval_sanitize.cfg notebooks
+	$(PY) -m pytest --nbval --nbval-current-env --nbval-sanitize-with tests/nbval_sanitize.cfg notebooks
 
 lab: $(STAMP)       ## open the book
 	$(PY) -m jupyter lab notebooks

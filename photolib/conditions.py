@@ -24,7 +24,8 @@ def spec(name):
 
 
 def function(name):
-    """The generated function of a catalogue condition."""
+    """The generated function of a catalogue condition (KeyError for an unknown name)."""
+    spec(name)
     family = next(f for f, specs in _family_specs().items() if name in specs)
     return getattr(importlib.import_module(f"photolib.generated.{family}"), name)
 
@@ -63,10 +64,10 @@ def general_line_rows(point_1, point_2):
     """Rows of the cross product kept for Eq. (44)-(46) (see the catalogue note).
 
     For each instance, the two rows orthogonal to the largest component of
-    P2 - P1; returns an index array of shape (N, 2).
+    P2 - P1; points of shape (..., 3) give an index array of shape (..., 2).
     """
     d = np.abs(np.asarray(point_2, float) - np.asarray(point_1, float))
-    dominant = np.argmax(d.reshape(-1, 3), axis=1)
+    dominant = np.argmax(d, axis=-1)
     keep = np.array([[1, 2], [0, 2], [0, 1]])
     return keep[dominant]
 
@@ -75,7 +76,7 @@ def evaluate(name, *arrays):
     """(F, J) of ``name`` with the rank-deficient rows of Eq. (44) removed."""
     F, J = function(name)(*arrays)
     if name == "general_line":
-        rows = general_line_rows(arrays[0], arrays[1])
+        rows = np.broadcast_to(general_line_rows(arrays[0], arrays[1]), F.shape[:-1] + (2,))
         F = np.take_along_axis(F, rows, axis=-1)
         J = {k: np.take_along_axis(v, rows[..., None], axis=-2) for k, v in J.items()}
     return F, J

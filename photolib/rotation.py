@@ -55,6 +55,8 @@ def rotation_about_line(direction, alpha):
     ``direction`` holds (lambda, mu, gamma); it is normalised, Eq. (6).
     """
     d = np.asarray(direction, dtype=float)
+    if d.shape != (3,):
+        raise ValueError(f"rotation_about_line: direction must hold 3 direction cosines, got shape {d.shape}")
     norm = np.linalg.norm(d)
     if not np.isfinite(norm) or norm == 0.0:
         raise ValueError(f"rotation_about_line: direction {d} has no length")
@@ -71,7 +73,10 @@ def rotation_about_line(direction, alpha):
 def opk_from_matrix(R):
     """(omega, phi, kappa) with R = R_kappa R_phi R_omega; phi in [-pi/2, pi/2]."""
     R = np.asarray(R, dtype=float)
-    phi = np.arcsin(np.clip(R[2, 0], -1.0, 1.0))
+    phi = np.arctan2(R[2, 0], np.hypot(R[2, 1], R[2, 2]))
+    if np.hypot(R[2, 1], R[2, 2]) < 1e-12:
+        # gimbal lock, phi = +-pi/2: only omega +- kappa is defined; take omega = 0
+        return 0.0, float(phi), float(np.arctan2(R[0, 1], R[1, 1]))
     omega = np.arctan2(-R[2, 1], R[2, 2])
     kappa = np.arctan2(-R[1, 0], R[0, 0])
     return float(omega), float(phi), float(kappa)
@@ -80,15 +85,24 @@ def opk_from_matrix(R):
 def axis_angle_from_matrix(R):
     """Direction cosines and angle alpha in [0, pi] with R = rotation_about_line(d, alpha)."""
     R = np.asarray(R, dtype=float)
-    alpha = np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))
-    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if np.linalg.norm(axis) < 1e-12:
-        if alpha < 1e-6:
+    # R = cos(alpha) I + sin(alpha) [d]x + (1 - cos(alpha)) d d^T
+    twice_sin_axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    cos_alpha = (np.trace(R) - 1.0) / 2.0
+    sin_alpha = np.linalg.norm(twice_sin_axis) / 2.0
+    alpha = float(np.arctan2(sin_alpha, cos_alpha))     # accurate near 0 and near pi
+    if cos_alpha >= 0.0:
+        # alpha <= pi/2: the antisymmetric part 2 sin(alpha) d is well conditioned
+        if sin_alpha == 0.0:
             return np.array([0.0, 0.0, 1.0]), 0.0
-        # alpha = pi: axis from the symmetric part R = 2 d d^T - I
-        column = np.argmax(np.diag(R))
-        axis = (R[:, column] + np.eye(3)[:, column])
-    return axis / np.linalg.norm(axis), float(alpha)
+        return twice_sin_axis / (2.0 * sin_alpha), alpha
+    # alpha > pi/2: the symmetric part (1 - cos(alpha)) d d^T is well conditioned;
+    # its largest column gives d up to sign, the antisymmetric part the sign.
+    outer = (R + R.T) / 2.0 - cos_alpha * np.eye(3)
+    axis = outer[:, np.argmax(np.diag(outer))]
+    axis = axis / np.linalg.norm(axis)
+    if axis @ twice_sin_axis < 0.0:
+        axis = -axis
+    return axis, alpha
 
 
 def is_rotation(R, tol=1e-12):

@@ -6,6 +6,7 @@ from . import lines
 from . import angles
 from . import shapes
 from . import sequential
+from . import datum
 
-FAMILIES = ('collinearity', 'distances', 'planes', 'lines', 'angles', 'shapes', 'sequential',)
+FAMILIES = ('collinearity', 'distances', 'planes', 'lines', 'angles', 'shapes', 'sequential', 'datum',)
 SPECS = {name: spec for family in FAMILIES for name, spec in globals()[family].SPECS.items()}

@@ -145,9 +145,10 @@ def sources():
 def write(directory=GENERATED):
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
-    for name, text in sources().items():
+    files = sources()
+    for name, text in files.items():
         (directory / name).write_text(text)
-    return sorted(sources())
+    return sorted(files)
 
 
 def check(directory=GENERATED):

@@ -31,7 +31,8 @@ def _sphere():
 
 def _sphere_five_points():
     rows = [[sum(s**2 for s in p.symbols), *p.symbols, 1] for p in (p1, p2, p3, p4, pi)]
-    F = sp.Matrix([sp.Matrix(rows).det()])
+    # Laplace expansion: sympy's default (Bareiss) takes about a minute here
+    F = sp.Matrix([sp.Matrix(rows).det(method="laplace")])
     return Condition(
         eq="51", name="sphere_five_points", family="shapes", kind="constraint",
         title="point i on the sphere through points 1-4 (shape parameters eliminated)",
@@ -83,3 +84,37 @@ def _circle_plane():
 
 
 CONDITIONS = [_sphere(), _sphere_five_points(), _circle_point(), _circle_plane()]
+
+
+# Known dimensions of a shape (added for the simultaneous system, issue 4).
+r_known = Block("radius", "observation", (sp.Symbol("r", positive=True),))
+
+
+def _sphere_radius():
+    r = r_known.symbols[0]
+    F = sp.Matrix([a**2 + b**2 + c**2 + d - r**2])
+    return Condition(
+        eq="50", name="sphere_radius", family="shapes", kind="observed",
+        title="known radius r of the sphere (a, b, c, d)",
+        blocks=[sphere, r_known], expression=F,
+        count="1 per sphere of known radius", independent=lambda n: 1, min_points=0,
+        doc=("From Eq. (50): the radius of X^2 + Y^2 + Z^2 - 2aX - 2bY - 2cZ - d = 0 is "
+             "sqrt(a^2 + b^2 + c^2 + d), so a known (observed) radius r gives "
+             "F = a^2 + b^2 + c^2 + d - r^2 = 0 on the shape parameters alone. The paper "
+             "only says a shape of known dimensions gives the scale; this is that condition."),
+    )
+
+
+def _circle_radius():
+    r = r_known.symbols[0]
+    return Condition(
+        eq="53", name="circle_radius", family="shapes", kind="observed",
+        title="known radius r of the circle (X0, Y0, Z0, R)",
+        blocks=[circle, r_known], expression=sp.Matrix([R - r]),
+        count="1 per circle of known radius", independent=lambda n: 1, min_points=0,
+        doc=("Eq. (53) carries the radius R as a shape parameter; a known (observed) "
+             "radius r gives F = R - r = 0."),
+    )
+
+
+CONDITIONS += [_sphere_radius(), _circle_radius()]

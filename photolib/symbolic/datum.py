@@ -1,0 +1,132 @@
+"""Absolute control, weighted approximations and the datum of the simultaneous system.
+
+The paper augments collinearity, Eq. (26), with relative control; a bundle
+also needs (a) observed coordinates of control points, full or partial, and
+weighted approximate values of the unknowns, and (b) for the datum analysis
+(photolib.datum) the effect of the seven-parameter similarity of Eq. (1)
+on *every* kind of unknown: object points and camera stations move as
+X' = s R (X - X_r) + X_r + C, a photo's attitude becomes M' = M R^T, and
+the shape parameters of Eq. (50) and (53) follow their centre and radius.
+Evaluated at the identity (s = 1, omega = phi = kappa = 0, C = 0), the
+Jacobians with respect to the orientation block are the columns of the
+datum matrix G (unknowns x 7).
+"""
+import sympy as sp
+
+from .core import Block, Condition, point
+from .rotation import R_opk
+from .shapes import circle, sphere
+
+s, Omega, Phi, Kappa = sp.symbols("s Omega Phi Kappa", real=True)
+Cx, Cy, Cz = sp.symbols("C_x C_y C_z", real=True)
+orientation = Block("orientation", "orientation", (s, Omega, Phi, Kappa, Cx, Cy, Cz))
+reduction = Block("reduction_point", "constant", sp.symbols("X_r Y_r Z_r", real=True))
+
+omega, phi, kappa = sp.symbols("omega phi kappa", real=True)
+Xc, Yc, Zc = sp.symbols("X_c Y_c Z_c", real=True)
+exterior = Block("exterior_orientation", "exterior_orientation", (omega, phi, kappa, Xc, Yc, Zc))
+exterior_observed = Block("exterior_observed", "observation",
+                          sp.symbols("omega_o phi_o kappa_o X_co Y_co Z_co", real=True))
+object_point = point("object_point", "j")
+coordinates = Block("control_coordinates", "observation", sp.symbols("X_o Y_o Z_o", real=True))
+
+
+def _similar(X):
+    """X' = s R (X - X_r) + X_r + C, Eq. (1) about the reduction point X_r."""
+    Xr = sp.Matrix(reduction.symbols)
+    return s * R_opk(Omega, Phi, Kappa) * (sp.Matrix(X) - Xr) + Xr + sp.Matrix([Cx, Cy, Cz])
+
+
+def _opk(M):
+    """(omega, phi, kappa) of M = R_kappa R_phi R_omega (photolib.rotation.opk_from_matrix)."""
+    return [sp.atan2(-M[2, 1], M[2, 2]), sp.asin(M[2, 0]), sp.atan2(-M[1, 0], M[0, 0])]
+
+
+def _point_coordinates():
+    F = sp.Matrix(object_point.symbols) - sp.Matrix(coordinates.symbols)
+    return Condition(
+        eq="1", name="point_coordinates", family="datum", kind="observed",
+        title="observed coordinates of an object point (absolute control, approximate values)",
+        blocks=[object_point, coordinates], expression=F,
+        count="1 per known coordinate", independent=lambda n: 3, min_points=1, shared=1,
+        doc=("F = X_j - X_o: the control coordinates (X, Y, Z) of Eq. (1) used in the "
+             "simultaneous system, full or partial (keep the rows of the known "
+             "coordinates), observed with a standard deviation, exact (a constraint), or "
+             "a weighted approximate value of an unknown point."),
+    )
+
+
+def _observed_exterior():
+    F = sp.Matrix(exterior.symbols) - sp.Matrix(exterior_observed.symbols)
+    return Condition(
+        eq="26", name="observed_exterior", family="datum", kind="observed",
+        title="observed (approximate) exterior orientation of a photo",
+        blocks=[exterior, exterior_observed], expression=F,
+        count="1 per observed parameter", independent=lambda n: 6, min_points=0,
+        doc=("F = (omega, phi, kappa, Xc, Yc, Zc) - observed values: weighted approximate "
+             "values of the photo parameters of Eq. (26), or, exact, a photo held fixed "
+             "(a minimal datum constraint)."),
+    )
+
+
+def _exterior_orientation_similarity():
+    M = R_opk(omega, phi, kappa) * R_opk(Omega, Phi, Kappa).T
+    F = sp.Matrix(_opk(M) + list(_similar((Xc, Yc, Zc)))) - sp.Matrix(exterior_observed.symbols)
+    return Condition(
+        eq="1,26", name="exterior_orientation_similarity", family="datum", kind="sequential",
+        title="a photo's exterior orientation under the similarity X' = s R (X - X_r) + X_r + C",
+        blocks=[orientation, exterior, exterior_observed, reduction], expression=F,
+        count="6 per photo", independent=lambda n: 6, min_points=0,
+        doc=("Object space transformed by Eq. (1) about X_r: the camera station moves like a "
+             "point, Xc' = s R (Xc - X_r) + X_r + C, and the photo ~ M (X - Xc) needs "
+             "M' = M R^T (photolib.rotation conventions), so (omega', phi', kappa') = "
+             "opk(M R^T) with phi' = asin(M'31), omega' = atan2(-M'32, M'33), kappa' = "
+             "atan2(-M'21, M'11). F = transformed - exterior_observed. At the identity "
+             "J['orientation'] is the 6 x 7 block of a photo in the datum matrix G "
+             "(singular at phi = +-pi/2)."),
+    )
+
+
+def _sphere_similarity():
+    a, b, c, d = sphere.symbols
+    centre = _similar((a, b, c))
+    r2 = s**2 * (a**2 + b**2 + c**2 + d)
+    observed = Block("sphere_observed", "observation", sp.symbols("a_o b_o c_o d_o", real=True))
+    F = sp.Matrix(list(centre) + [r2 - centre.dot(centre)]) - sp.Matrix(observed.symbols)
+    return Condition(
+        eq="1,50", name="sphere_similarity", family="datum", kind="sequential",
+        title="sphere parameters (a, b, c, d) under the similarity of Eq. (1)",
+        blocks=[orientation, sphere, observed, reduction], expression=F,
+        count="4 per sphere", independent=lambda n: 4, min_points=0,
+        doc=("The centre (a, b, c) of Eq. (50) moves like a point, the radius "
+             "sqrt(a^2 + b^2 + c^2 + d) is multiplied by s, and d' = s^2 r^2 - |centre'|^2."),
+    )
+
+
+def _circle_similarity():
+    X0, Y0, Z0, R = circle.symbols
+    observed = Block("circle_observed", "observation", sp.symbols("X_0o Y_0o Z_0o R_o", real=True))
+    F = sp.Matrix(list(_similar((X0, Y0, Z0))) + [s * R]) - sp.Matrix(observed.symbols)
+    return Condition(
+        eq="1,53", name="circle_similarity", family="datum", kind="sequential",
+        title="circle parameters (X0, Y0, Z0, R) under the similarity of Eq. (1)",
+        blocks=[orientation, circle, observed, reduction], expression=F,
+        count="4 per circle", independent=lambda n: 4, min_points=0,
+        doc="The centre (X0, Y0, Z0) of Eq. (53) moves like a point, the radius R' = s R.",
+    )
+
+
+def _point_similarity():
+    observed = Block("point_observed", "observation", sp.symbols("X_o Y_o Z_o", real=True))
+    F = _similar(object_point.symbols) - sp.Matrix(observed.symbols)
+    return Condition(
+        eq="1", name="point_similarity", family="datum", kind="sequential",
+        title="an object point or camera station under the similarity of Eq. (1) about X_r",
+        blocks=[orientation, object_point, observed, reduction], expression=F,
+        count="3 per point", independent=lambda n: 3, min_points=1, shared=1,
+        doc="X' = s R (X - X_r) + X_r + C, Eq. (1) about the reduction point X_r.",
+    )
+
+
+CONDITIONS = [_point_coordinates(), _observed_exterior(), _point_similarity(),
+              _exterior_orientation_similarity(), _sphere_similarity(), _circle_similarity()]
