@@ -1,0 +1,63 @@
+"""``python -m photolib orient MODEL.json``: the sequential absolute orientation of a model file.
+
+Reads and validates the ``photolib-model`` file (exit code 2 on errors),
+solves Eq. (1) X = s R x + C for the seven parameters from the relative
+control (photolib.absolute_orientation), says which the control determines
+and which are held, prints the report and writes the requested outputs,
+all of them or none.  A failure of the computation exits with code 1.
+"""
+import sys
+import time
+from types import SimpleNamespace
+
+from .adjust import add_output_arguments, collect_outputs, fail, write_all
+
+HELP = "absolute orientation of a model file from relative control; report, --out JSON, --figures"
+
+
+def add_arguments(parser):
+    parser.add_argument("model", help="photolib-model JSON file (see docs/project-format.md)")
+    add_output_arguments(parser)
+
+
+def stereo_of(model):
+    """The model as photolib.absolute_orientation takes it (model points, camera stations, sigma)."""
+    points = {p.id: list(p.xyz) for p in model.model_points if not p.camera_station}
+    cameras = {p.id: list(p.xyz) for p in model.model_points if p.camera_station}
+    return SimpleNamespace(model_points=points, camera_stations=cameras, sigma=model.sigma)
+
+
+def orient(model):
+    """The OrientationResult of a validated :class:`photolib.project.ModelProject`."""
+    from ..absolute_orientation import absolute_orientation
+    return absolute_orientation(stereo_of(model), model.control, sigma=model.sigma, up=model.options.get("up"))
+
+
+def run(args):
+    from ..project import ProjectError, read_model
+    from ..report import orientation_figures, orientation_report, orientation_result_dict
+    source = args.model
+    try:
+        model = read_model(source)
+    except ProjectError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    if not args.quiet:
+        print(f"orienting {source}: {len(model.model_points)} model points, {len(model.control)} control items",
+              file=sys.stderr)
+    start = time.perf_counter()
+    try:
+        result = orient(model)
+    except Exception as exc:          # a valid file never crashes the program: report and exit 1
+        return fail(source, "the absolute orientation", exc, args.traceback)
+    if not args.quiet:
+        print(f"  solved in {result.iterations} iterations ({time.perf_counter() - start:.1f} s)", file=sys.stderr)
+    try:
+        report = orientation_report(model, result)
+        outputs = collect_outputs(args, report, lambda: orientation_result_dict(model, result),
+                                  lambda: orientation_figures(model, result))
+    except Exception as exc:
+        return fail(source, "the report", exc, args.traceback)
+    if not args.quiet:
+        sys.stdout.write(report.to_text())
+    return write_all(source, outputs, args)

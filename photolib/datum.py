@@ -1,0 +1,430 @@
+"""The datum of the simultaneous system: which similarity transformations are free.
+
+Collinearity, Eq. (26), is unchanged when object space -- points, camera
+stations, photo attitudes and shapes together -- undergoes the similarity
+of Eq. (1), X' = s R (X - X_r) + X_r + C: without absolute control the
+bundle has a datum defect of up to seven (scale, three rotations, three
+translations).  Relative control removes part of it.
+
+The analysis: the *datum matrix* G (unknowns x 7) holds the infinitesimal
+similarity applied to every unknown -- its blocks are the Jacobians, at
+the identity, of the generated ``point_similarity``,
+``exterior_orientation_similarity``, ``sphere_similarity`` and
+``circle_similarity`` -- and J G, J the Jacobian of all observations and
+constraints, says what each condition feels of each transformation.  The
+rows of J G (each scaled by the size of its row of J) are stacked and
+their singular values computed: a transformation t with J G t = 0 is
+*free* (the control does not fix it), otherwise it is *fixed*.  A
+condition that is only satisfied approximately (constraints at the
+approximations) lets a free transformation look slightly fixed, so the
+tolerance follows the constraint misclosures and the analysis is repeated
+at every iteration; the one reported is the analysis at the solution.
+
+The free transformations are then fixed knowingly:
+
+* :class:`InnerConstraints` (free-network adjustment, the default):
+  (G_sel B_free)^T dx = 0 on all or selected object points, B_free the
+  basis of the free transformations;
+* :class:`MinimalConstraints`: values the user holds (a point, some
+  coordinates, a photo's exterior orientation, a base length: see
+  :func:`hold_point`, :func:`hold_photo`, :func:`hold_distance`), checked
+  to fix exactly the free transformations.
+
+A defect that remains raises :class:`DatumError` naming the free
+transformations.
+"""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .adjustment import AdjustmentError, GlobalRows, Unknown
+from .generated import datum as _similarity
+
+__all__ = ["DatumError", "TRANSFORMATIONS", "DatumAnalysis", "datum_matrix", "analyse",
+           "describe", "InnerConstraints", "MinimalConstraints", "Hold", "hold_point",
+           "hold_photo", "hold_distance", "describe_singular"]
+
+TRANSFORMATIONS = ("scale", "rotation about X", "rotation about Y", "rotation about Z",
+                   "translation along X", "translation along Y", "translation along Z")
+IDENTITY = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+STRICT = 1e-6                    # singular value (scaled rows) below which a transformation is free
+
+
+class DatumError(AdjustmentError):
+    """A datum defect that cannot be fixed as asked; the message names the free transformations."""
+
+
+# ----------------------------------------------------------------------------
+# the datum matrix G
+
+
+def centre_and_size(parameters):
+    """Centroid X_r and size L (rms distance from it) of the points and camera stations."""
+    pts = np.vstack([parameters.points, parameters.photos[:, 3:]])
+    centre = pts.mean(axis=0) if len(pts) else np.zeros(3)
+    size = float(np.sqrt(np.mean(np.sum((pts - centre) ** 2, axis=1)))) if len(pts) > 1 else 1.0
+    return centre, max(size, 1e-12)
+
+
+def datum_matrix(parameters, centre=None, size=None):
+    """Blocks of G: {"photo": (P, 6, 7), "point": (M, 3, 7), "shape": (S, 4, 7)}.
+
+    Column order (s, omega, phi, kappa, Cx, Cy, Cz) of Eq. (1) about the
+    centroid; the scale and rotation columns are divided by the size L of
+    the network so that every column moves the network by about one unit.
+    """
+    if centre is None or size is None:
+        centre, size = centre_and_size(parameters)
+    columns = np.array([1 / size] * 4 + [1.0] * 3)
+    G = {}
+    _, J = _similarity.point_similarity(IDENTITY, parameters.points, np.zeros(3), centre)
+    G["point"] = J["orientation"].reshape(-1, 3, 7) * columns
+    _, J = _similarity.exterior_orientation_similarity(IDENTITY, parameters.photos, np.zeros(6), centre)
+    G["photo"] = J["orientation"].reshape(-1, 6, 7) * columns
+    shapes = np.zeros((len(parameters.shapes), 4, 7))
+    for kind, function in (("sphere", _similarity.sphere_similarity), ("circle", _similarity.circle_similarity)):
+        rows = [i for i, k in enumerate(parameters.shape_kinds) if k == kind]
+        if rows:
+            _, J = function(IDENTITY, parameters.shapes[rows], np.zeros(4), centre)
+            shapes[rows] = J["orientation"].reshape(-1, 4, 7)
+    G["shape"] = shapes * columns
+    return G
+
+
+def _block_G(G, unknown):
+    c0, c1 = unknown.columns
+    return G[unknown.kind][unknown.index, c0:c1]
+
+
+def _term_JG(lt, G, size):
+    """(J G (N, r, 7), row norms of J (N, r)) of one linearized term; attitudes count as lengths / L."""
+    JG = 0.0
+    norm2 = 0.0
+    for u, J in zip(lt.term.unknowns, lt.J):
+        JG = JG + J @ _block_G(G, u)
+        if u.kind == "photo":
+            angles = np.arange(u.columns[0], u.columns[1]) < 3
+            Js = J * np.where(angles, 1.0 / size, 1.0)
+        else:
+            Js = J
+        norm2 = norm2 + np.sum(Js ** 2, axis=2)
+    return JG, np.sqrt(norm2)
+
+
+# ----------------------------------------------------------------------------
+# the analysis
+
+
+@dataclass
+class DatumAnalysis:
+    """What the observations and constraints fix of the seven similarity transformations.
+
+    ``singular_values`` (7,) of the scaled J G (ascending); ``free_basis``
+    (7, d) an orthonormal basis of the free transformations (columns, in
+    the order of :data:`TRANSFORMATIONS`); ``status`` per elementary
+    transformation: "fixed", "free" or "partly free" (its share in the free
+    space); ``free`` the free transformations described in words;
+    ``tolerance`` the threshold used.
+    """
+    singular_values: np.ndarray
+    vectors: np.ndarray
+    tolerance: float
+    misclosure: float
+    centre: np.ndarray = None
+    size: float = 1.0
+    free_basis: np.ndarray = None
+    status: dict = field(default_factory=dict)
+    free: list = field(default_factory=list)
+
+    def __post_init__(self):
+        free = self.singular_values < self.tolerance
+        self.free_basis = self.vectors[:, free]
+        share = np.sum(self.free_basis ** 2, axis=1)
+        self.status = {name: ("free" if s > 1 - 1e-6 else "fixed" if s < 1e-6 else f"partly free ({s:.2f})")
+                       for name, s in zip(TRANSFORMATIONS, share)}
+        self.free = describe(self.free_basis, self.centre, self.size)
+
+    @property
+    def defect(self):
+        """Number of free transformations (the datum defect left by the control)."""
+        return self.free_basis.shape[1]
+
+    @property
+    def fixed(self):
+        return [n for n, s in self.status.items() if s == "fixed"]
+
+    def summary(self):
+        lines = [f"datum defect left by the control: {self.defect} of 7"]
+        lines += [f"  {name:<20} {status}" for name, status in self.status.items()]
+        if self.free:
+            lines.append("  free: " + "; ".join(self.free))
+        lines.append("  singular values: " + " ".join(f"{s:.2e}" for s in self.singular_values)
+                     + f" (free below {self.tolerance:.1e})")
+        return "\n".join(lines)
+
+
+def analyse(lin, exclude=(), strict=STRICT):
+    """Datum analysis (:class:`DatumAnalysis`) of a linearization.
+
+    Terms whose ``kind`` is in ``exclude`` (the minimal constraints
+    themselves) are left out.  The tolerance is ``strict`` or, where the
+    conditions are not yet satisfied, ten times the root sum of squares of
+    their scaled misclosures |F| / (|grad F| L), whichever is larger: a
+    condition whose *zero set* is invariant (a plane, the cosine law of an
+    angle) but whose value is not, feels a free transformation in
+    proportion to its misclosure.  Terms whose J G vanishes to round-off
+    (collinearity: its value is invariant) do not count.  At the solution
+    every F(x, l_obs + v) is zero and the tolerance is ``strict``.
+    """
+    P = lin.parameters
+    centre, size = centre_and_size(P)
+    G = datum_matrix(P, centre, size)
+    RtR = np.zeros((7, 7))
+    misclosure2 = 0.0
+    for lt in lin.terms:
+        if lt.term.kind in exclude or not lt.term.unknowns:
+            continue
+        JG, norm = _term_JG(lt, G, size)
+        safe = np.where(norm > 0, norm, 1.0)
+        scaled = JG / safe[..., None]
+        flat = scaled.reshape(-1, 7)
+        RtR += flat.T @ flat
+        if np.abs(flat).max(initial=0.0) > 1e-10:
+            misclosure2 += float(np.sum((lt.F / safe / size) ** 2))
+    eigenvalues, vectors = np.linalg.eigh(RtR)
+    singular = np.sqrt(np.maximum(eigenvalues, 0.0))
+    tolerance = max(strict, 10.0 * np.sqrt(misclosure2))
+    return DatumAnalysis(singular, vectors, tolerance, float(np.sqrt(misclosure2)), centre, size)
+
+
+def _rref(B, order):
+    """Reduced row echelon form of B^T (d x 7) with pivots tried in ``order``."""
+    A = B.T.copy()
+    d = A.shape[0]
+    row = 0
+    for col in order:
+        if row == d:
+            break
+        pivot = row + int(np.argmax(np.abs(A[row:, col])))
+        if abs(A[pivot, col]) < 1e-8:
+            continue
+        A[[row, pivot]] = A[[pivot, row]]
+        A[row] /= A[row, col]
+        for r in range(d):
+            if r != row:
+                A[r] -= A[r, col] * A[row]
+        row += 1
+    return A
+
+
+def describe(basis, centre=None, size=1.0):
+    """Words for each vector of a basis (7, d) of transformations (simplest combinations first).
+
+    Rotations are about axes through ``centre`` (the centroid of the datum
+    matrix); a rotation combined with a translation across its axis is a
+    rotation about a parallel axis through another point, described so.
+    """
+    if basis.shape[1] == 0:
+        return []
+    best = None
+    for order in ((4, 5, 6, 0, 3, 1, 2), (0, 3, 1, 2, 4, 5, 6)):
+        words = [_words(v, centre, size) for v in _rref(basis, order)]
+        simple = sum(" + " not in w for w in words)
+        if best is None or simple > best[0]:
+            best = (simple, words)
+    return best[1]
+
+
+def _vector_words(v, what):
+    v = v / np.linalg.norm(v)
+    names = {0: "X", 1: "Y", 2: "Z"}
+    big = np.flatnonzero(np.abs(v) > 1 - 1e-9)
+    if len(big):
+        return f"{what} {names[big[0]]}"
+    return f"{what} ({v[0]:.3f}, {v[1]:.3f}, {v[2]:.3f})"
+
+
+def _words(v, centre=None, size=1.0):
+    v = np.where(np.abs(v) < 1e-6 * np.abs(v).max(), 0.0, v)
+    v = v / np.abs(v).max()
+    nonzero = np.flatnonzero(v)
+    if len(nonzero) == 1:
+        return TRANSFORMATIONS[nonzero[0]]
+    rotation, translation = v[1:4], v[4:7]
+    if v[0] == 0 and not translation.any():
+        return _vector_words(rotation, "rotation about the axis")
+    if v[0] == 0 and not rotation.any():
+        return _vector_words(translation, "translation along")
+    if centre is not None and translation.any() and (v[0] == 0) != (not rotation.any()):
+        if v[0] == 0:
+            # displacement w x (X - c) + t with w = -rotation / L (the passive R of Eq. (1) turns
+            # points by minus its angles): a rotation about an axis through p when t is across w
+            w = -rotation / size
+            along = np.dot(translation, w) / np.dot(w, w)
+            if abs(along) * np.linalg.norm(w) < 1e-6 * np.linalg.norm(translation):
+                p = centre + np.cross(w, translation) / np.dot(w, w)
+                return (_vector_words(rotation, "rotation about the axis")
+                        + " through ({:.3f}, {:.3f}, {:.3f})".format(*p))
+        else:
+            # displacement (v0 / L) (X - c) + t: a scale change about p = c - L t / v0
+            p = centre - size * translation / v[0]
+            return "scale about ({:.3f}, {:.3f}, {:.3f})".format(*p)
+    return " + ".join(f"{c:.3f} {TRANSFORMATIONS[i]}" for i, c in zip(nonzero, v[nonzero]))
+
+
+# ----------------------------------------------------------------------------
+# fixing the datum
+
+
+class InnerConstraints:
+    """Free-network datum: (G_sel B_free)^T dx = 0 on all or selected object points.
+
+    ``points`` None: every object point; otherwise the points to use (ids for
+    :meth:`photolib.bundle.Bundle.adjust`, indices for the engine).
+    After the adjustment ``analyses`` holds the analysis of every iteration.
+    """
+    method = "inner constraints"
+
+    def __init__(self, points=None):
+        self.points = None if points is None else list(points)
+        self.analyses = []
+
+    def rows(self, lin, iteration):
+        analysis = analyse(lin)
+        self.analyses.append(analysis)
+        if analysis.defect == 0:
+            return []
+        points = None if self.points is None else np.asarray(self.points, dtype=int)
+        return _inner_rows(lin, analysis.free_basis, "inner constraints", points)
+
+
+@dataclass
+class Hold:
+    """A minimal datum constraint: hold an unknown at its approximate value.
+
+    what: "point" (coordinates a subset of "XYZ"), "photo" (parameters: a
+    subset of ("omega", "phi", "kappa", "Xc", "Yc", "Zc")) or "distance"
+    between two ids (points or photos) at its approximate length.
+    """
+    what: str
+    ids: tuple
+    parts: tuple = ()
+
+    @property
+    def label(self):
+        parts = f" {''.join(self.parts) if self.what == 'point' else ','.join(self.parts)}" if self.parts else ""
+        return f"hold {self.what} {', '.join(map(str, self.ids))}{parts}"
+
+
+def hold_point(point_id, coordinates="XYZ"):
+    """Hold an object point's coordinates (all, or e.g. "Z") at their approximate values."""
+    coordinates = tuple(coordinates)
+    if not coordinates or any(c not in "XYZ" for c in coordinates):
+        raise ValueError(f"hold_point {point_id!r}: coordinates must be letters of 'XYZ', got {coordinates}")
+    return Hold("point", (point_id,), coordinates)
+
+
+PHOTO_PARTS = ("omega", "phi", "kappa", "Xc", "Yc", "Zc")
+
+
+def hold_photo(photo_id, parameters=PHOTO_PARTS):
+    """Hold a photo's exterior orientation (or some of its parameters) at the approximations."""
+    parameters = tuple(parameters)
+    if not parameters or any(p not in PHOTO_PARTS for p in parameters):
+        raise ValueError(f"hold_photo {photo_id!r}: parameters must be among {PHOTO_PARTS}")
+    return Hold("photo", (photo_id,), parameters)
+
+
+def hold_distance(first_id, second_id):
+    """Hold the distance between two points or camera stations (e.g. the base) at its approximation."""
+    return Hold("distance", (first_id, second_id))
+
+
+class MinimalConstraints:
+    """Datum fixed by the user's holds (exact terms of kind "minimal constraint").
+
+    At every iteration the relative control is analysed without the holds,
+    and the holds must fix every free transformation; a defect left raises
+    :class:`DatumError`.  Holds beyond the defect act as absolute control
+    (reported as ``surplus``).
+    """
+    method = "minimal constraints"
+    KIND = "minimal constraint"
+
+    def __init__(self, holds):
+        self.holds = list(holds)
+        self.analyses = []
+        self.surplus = 0
+        self.provisional = False
+
+    def rows(self, lin, iteration):
+        analysis = analyse(lin, exclude=(self.KIND,))
+        self.analyses.append(analysis)
+        centre, size = centre_and_size(lin.parameters)
+        G = datum_matrix(lin.parameters, centre, size)
+        rows = [(_term_JG(lt, G, size)[0].reshape(-1, 7)) for lt in lin.terms if lt.term.kind == self.KIND]
+        H = np.vstack(rows) if rows else np.zeros((0, 7))
+        n_rows = len(H)
+        self.surplus = n_rows - analysis.defect
+        self.provisional = False
+        if not analysis.defect:
+            return []
+        HB = H @ analysis.free_basis
+        if n_rows == 0:
+            left = analysis.free_basis
+        else:
+            u, s, vt = np.linalg.svd(HB / max(np.abs(HB).max(), 1e-300))
+            rank = int(np.sum(s > 1e-8))
+            left = analysis.free_basis @ vt[rank:].T
+        if not left.shape[1]:
+            return []
+        if analysis.tolerance > STRICT * (1 + 1e-9):
+            # the constraints are not yet satisfied, so the analysis is loose: hold what looks
+            # free for this iteration only (inner constraints on it) and decide when it is strict
+            self.provisional = True
+            return _inner_rows(lin, left, "provisional inner constraints")
+        raise DatumError("the minimal constraints leave the datum free: " + "; ".join(describe(left, analysis.centre, analysis.size))
+                         + f" (the control leaves {analysis.defect} free: {'; '.join(analysis.free)})")
+
+
+def _inner_rows(lin, basis, label, points=None):
+    """GlobalRows (G_sel basis)^T dx = 0 on the selected points (all by default)."""
+    P = lin.parameters
+    sel = np.arange(len(P.points)) if points is None else points
+    centre, size = centre_and_size(P)
+    GB = datum_matrix(P, centre, size)["point"][sel] @ basis
+    check = np.einsum("nid,nie->de", GB, GB)
+    s = np.linalg.svd(check, compute_uv=False)
+    if s[-1] < 1e-10 * max(s[0], 1e-300):
+        raise DatumError(f"the {len(sel)} points selected for the inner constraints cannot fix the free "
+                         f"transformations ({'; '.join(describe(basis))}): select at least three points "
+                         "that are not on one line")
+    norm = np.sqrt(np.trace(check) / basis.shape[1])
+    return [GlobalRows(basis.shape[1], [(Unknown("point", sel), np.swapaxes(GB, 1, 2) / norm)], label=label)]
+
+
+def describe_singular(solution):
+    """Words for the null space of a singular reduced system (used in its error message)."""
+    L, P = solution.L, solution.lin.parameters
+    S = solution.S
+    scale = np.sqrt(np.max(np.abs(S), axis=1))
+    scale = np.where(scale > 0, 1 / np.where(scale > 0, scale, 1), 0)
+    w, V = np.linalg.eigh(S * scale[:, None] * scale[None, :])
+    weakest = V[:, np.argmin(np.abs(w))] * scale
+    photo_part = weakest[:6 * L.n_photos].reshape(-1, 6)
+    share = np.sum(photo_part ** 2, axis=1)
+    if share.sum() > 0 and share.max() > 0.9 * share.sum():
+        photo = int(np.argmax(share))
+        return (f"photo {P.name('photo', photo)!r} is not determined: it observes too few points, or "
+                "points on one line, for its six exterior-orientation parameters")
+    centre, size = centre_and_size(P)
+    Gp = datum_matrix(P, centre, size)["photo"].reshape(-1, 7)
+    if len(Gp) and np.linalg.norm(photo_part) > 0:
+        coef, *_ = np.linalg.lstsq(Gp, photo_part.reshape(-1), rcond=None)
+        fit = np.linalg.norm(Gp @ coef - photo_part.reshape(-1)) / np.linalg.norm(photo_part)
+        if fit < 1e-3:
+            return ("the datum is not fixed: the reduced normal equations are singular along "
+                    + "; ".join(describe(coef[:, None] / np.linalg.norm(coef))))
+    involved = [P.name("photo", k) for k in np.flatnonzero(share > 0.05 * share.max())] if share.max() > 0 else []
+    return ("the reduced normal equations are singular (condition "
+            f"{solution.condition:.1e}); the weak direction involves photos {', '.join(map(repr, involved))}")

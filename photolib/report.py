@@ -1,0 +1,845 @@
+"""Readable reports of an adjustment: plain text for the terminal, Markdown for a file.
+
+A :class:`Report` is a list of blocks (headings, paragraphs, tables) built
+once and rendered twice, so the terminal and the Markdown file always say
+the same thing.  :func:`bundle_report` and :func:`orientation_report` build
+the report of the simultaneous and the sequential system from a validated
+project and the result of its adjustment; all values are shown in the units
+of the input file.
+"""
+import math
+
+import numpy as np
+
+__all__ = ["Report", "format_value", "bundle_report", "orientation_report"]
+
+
+class Report:
+    """Headings, paragraphs and tables, rendered as text or Markdown."""
+
+    def __init__(self, title):
+        self.title = title
+        self.blocks = []
+
+    def heading(self, text):
+        self.blocks.append(("heading", text))
+        return self
+
+    def paragraph(self, text):
+        self.blocks.append(("paragraph", text))
+        return self
+
+    def bullets(self, items):
+        self.blocks.append(("bullets", list(items)))
+        return self
+
+    def table(self, header, rows, align=None):
+        """A table; ``align`` one of 'l'/'r' per column (numbers right by default)."""
+        rows = [[str(c) for c in row] for row in rows]
+        if align is None:
+            align = ["r" if rows and all(_looks_numeric(r[k]) for r in rows) else "l" for k in range(len(header))]
+        self.blocks.append(("table", (list(header), rows, list(align))))
+        return self
+
+    # -- rendering ----------------------------------------------------------
+
+    def to_text(self):
+        out = [self.title, "=" * len(self.title)]
+        for kind, content in self.blocks:
+            out.append("")
+            if kind == "heading":
+                out += [content, "-" * len(content)]
+            elif kind == "paragraph":
+                out += _wrap(content, 88)
+            elif kind == "bullets":
+                for item in content:
+                    lines = _wrap(item, 84)
+                    out += ["  - " + lines[0]] + ["    " + line for line in lines[1:]]
+            else:
+                out += _text_table(*content)
+        return "\n".join(out) + "\n"
+
+    def to_markdown(self):
+        out = [f"# {self.title}"]
+        for kind, content in self.blocks:
+            out.append("")
+            if kind == "heading":
+                out.append(f"## {content}")
+            elif kind == "paragraph":
+                out.append(content)
+            elif kind == "bullets":
+                out += [f"- {item}" for item in content]
+            else:
+                header, rows, align = content
+                out.append("| " + " | ".join(_md_cell(h) for h in header) + " |")
+                out.append("|" + "|".join("---:" if a == "r" else "---" for a in align) + "|")
+                out += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in rows]
+        return "\n".join(out) + "\n"
+
+
+def _looks_numeric(text):
+    text = text.strip()
+    if text in ("", "-", "free", "n/a"):
+        return True
+    try:
+        float(text.split()[0].replace("*", ""))
+        return True
+    except ValueError:
+        return False
+
+
+def _md_cell(text):
+    return str(text).replace("|", "\\|")
+
+
+def _wrap(text, width):
+    words, lines, line = text.split(), [], ""
+    for word in words:
+        if line and len(line) + 1 + len(word) > width:
+            lines.append(line)
+            line = word
+        else:
+            line = f"{line} {word}" if line else word
+    return lines + [line] if line else [""]
+
+
+def _text_table(header, rows, align):
+    cells = [header] + rows
+    widths = [max(len(r[k]) for r in cells) for k in range(len(header))]
+
+    def line(row):
+        return "  ".join(c.rjust(w) if a == "r" else c.ljust(w) for c, w, a in zip(row, widths, align)).rstrip()
+
+    return [line(header), "  ".join("-" * w for w in widths)] + [line(r) for r in rows]
+
+
+def format_value(value, digits=6):
+    """A float with ``digits`` significant figures; '-' for None, 'nan' kept visible."""
+    if value is None:
+        return "-"
+    value = float(value)
+    if not math.isfinite(value):
+        return str(value)
+    if value == 0.0:
+        return "0"
+    magnitude = math.floor(math.log10(abs(value)))
+    if -4 <= magnitude < 7:
+        decimals = max(0, digits - 1 - magnitude)
+        return f"{value:.{decimals}f}"
+    return f"{value:.{digits - 1}e}"
+
+
+# ---------------------------------------------------------------------------
+# Units of the values shown
+# ---------------------------------------------------------------------------
+
+class Display:
+    """Conversion of SI values to the units of the input file, for reports and results."""
+
+    def __init__(self, units):
+        self.units = units
+
+    def length(self, metres):
+        return None if metres is None else float(metres) / self.units.to_m
+
+    def photo(self, metres):
+        return None if metres is None else float(metres) / self.units.photo_to_m
+
+    def angle(self, radians):
+        return None if radians is None else float(radians) / self.units.to_rad
+
+    def convert(self, unit, value):
+        """``unit`` one of "length", "photo", "angle", "" (no unit)."""
+        return {"length": self.length, "photo": self.photo, "angle": self.angle}.get(unit, float)(value)
+
+    def name(self, unit):
+        return {"length": self.units.length, "photo": self.units.photo_length, "angle": self.units.angle}.get(unit, "")
+
+
+def observation_unit(condition, component):
+    """The unit ("length", "photo", "angle") of an observed component of a condition."""
+    if condition == "collinearity":
+        return "photo"
+    if condition == "angle":
+        return "angle"
+    if condition == "observed_exterior":
+        index = int(component.rsplit("[", 1)[1].rstrip("]")) if "[" in component else 3
+        return "angle" if index < 3 else "length"
+    return "length"
+
+
+# ---------------------------------------------------------------------------
+# The simultaneous system
+# ---------------------------------------------------------------------------
+
+EXTERIOR_NAMES = ("omega", "phi", "kappa", "X", "Y", "Z")
+
+
+def _count_kinds(items):
+    counts = {}
+    for item in items:
+        counts[item.kind] = counts.get(item.kind, 0) + 1
+    return ", ".join(f"{n} {k.replace('_', ' ')}" for k, n in counts.items()) or "none"
+
+
+def bundle_report(project, result, largest=10, start=None):
+    """The :class:`Report` of a bundle adjustment of a :class:`photolib.project.Project`.
+
+    ``start`` the report of :meth:`photolib.bundle.Bundle.initial_values`
+    when the approximations were found the paper's way.
+    """
+    show = Display(project.units)
+    u = project.units
+    title = f"Bundle adjustment of {project.source}"
+    report = Report(title)
+    if project.title:
+        report.paragraph(project.title)
+    report.paragraph(
+        f"{len(project.photos)} photos, {len(project.points)} object points, "
+        f"{len(project.photo_coordinates)} photo coordinates; relative control: {_count_kinds(project.control)}. "
+        f"Units: lengths in {u.length}, photo coordinates in {u.photo_length}, angles in {u.angle}.")
+    _datum_section(report, result, project.options.get("datum"))
+    if start is not None:
+        _start_section(report, start)
+    _iterations_section(report, result)
+    _variance_section(report, result)
+    _control_section(report, project, result, show)
+    _blunder_section(report, project, result, show, largest)
+    _photos_section(report, result, show)
+    _shapes_section(report, result, show)
+    _points_section(report, result, show)
+    return report
+
+
+def _holds_words(datum):
+    """The holds of a minimal-constraints DatumChoice in words."""
+    words = []
+    for what, ids, parts in datum.holds:
+        if what == "distance":
+            words.append(f"the distance {ids[0]}-{ids[1]}")
+        else:
+            words.append(f"{what} {ids[0]} {', '.join(parts)}")
+    return "; ".join(words)
+
+
+def _datum_section(report, result, datum=None):
+    report.heading("Datum: what the relative control determines")
+    analysis = result.datum
+    if analysis is None:
+        report.paragraph("No datum analysis was made.")
+        return
+    report.paragraph(
+        "Collinearity is unchanged by a similarity transformation of the whole of object space (scale, three "
+        "rotations, three translations). The table says which of the seven the observations and the relative "
+        f"control fix; the datum defect they leave is {analysis.defect} of 7.")
+    rows = [[name, status] for name, status in analysis.status.items()]
+    report.table(["transformation", "by the observations and the control"], rows, align=["l", "l"])
+    if analysis.free:
+        report.paragraph("Free (combinations, in the object frame): " + "; ".join(analysis.free) + ".")
+    report.paragraph("Singular values of the scaled Jacobian times the similarity transformations: "
+                     + " ".join(f"{s:.2e}" for s in analysis.singular_values)
+                     + f" (a transformation is free below {analysis.tolerance:.1e}).")
+    method = result.datum_method
+    if analysis.defect:
+        how = {"inner constraints": "inner constraints (free-network adjustment): the estimates and their "
+                                    "covariances do not depend on an arbitrary choice of fixed values",
+               "minimal constraints": "the minimal constraints of the project file, holding at their "
+                                      "approximations: " + (_holds_words(datum) if datum is not None else "?")
+               }.get(method, method)
+        rows = f"; datum rows: {result.datum_rows}" if result.datum_rows else ""
+        report.paragraph(f"The {analysis.defect} free transformation{'s are' if analysis.defect != 1 else ' is'} "
+                         f"fixed by {how}{rows}.")
+    else:
+        report.paragraph("The control fixes the whole datum: no datum constraints are needed.")
+    if getattr(result, "surplus_constraints", 0) > 0:
+        report.paragraph(f"The holds give {result.surplus_constraints} more constraint rows than the defect: "
+                         "they act as absolute control.")
+
+
+def _start_section(report, start):
+    report.heading("Approximations, the paper's way")
+    lines = []
+    if start.get("pair"):
+        lines.append(f"relative orientation of the pair {start['pair'][0]}-{start['pair'][1]} from photo "
+                     "coordinates alone (the left photo held fixed, the base of unit length)")
+    orientation = start.get("absolute_orientation")
+    if orientation is not None:
+        determined = [p for p, v in orientation.status.items() if v == "determined"]
+        held = [p for p, v in orientation.status.items() if v == "held"]
+        lines.append(f"its sequential absolute orientation with the relative control it holds "
+                     f"({len(start.get('absolute_orientation_items', []))} items): determined "
+                     f"{', '.join(determined) or 'nothing'}" + (f"; held at defaults {', '.join(held)}" if held else ""))
+    if start.get("scale_from_distances"):
+        lines.append(f"the scale corrected from the known distances by the factor {start['scale_from_distances']:.6f}")
+    if start.get("resected"):
+        lines.append(f"resection of the further photos {', '.join(start['resected'])}")
+    lines.append(f"intersection of the further points ({start.get('intersected', 0)})")
+    report.bullets(lines)
+
+
+def _iterations_section(report, result):
+    report.heading("Iterations")
+    rows = [[h["iteration"], f"{h['max_correction']:.3e}", f"{h['sigma0']:.6f}"] for h in result.history]
+    report.table(["iteration", "largest correction", "s0"], rows)
+    verdict = "converged" if result.converged else "did NOT converge"
+    report.paragraph(f"The adjustment {verdict} in {result.iterations} iterations (corrections: angles in "
+                     "radians, lengths relative to the size of the network).")
+
+
+def _variance_section(report, result):
+    report.heading("Redundancy and the variance factor")
+    st = result.statistics
+    report.paragraph(
+        f"Redundancy r = n - u + c = {result.n_observations} - {result.n_unknowns} + {result.n_constraints} "
+        f"= {result.redundancy} (n observed condition rows, u unknowns, c constraint rows of which "
+        f"{result.datum_rows} fix the datum). The redundancy numbers of all observations sum to "
+        f"{st.redundancy_number_sum:.3f}.")
+    test = st.variance
+    verdict = "accepted" if test.passed else "REJECTED"
+    report.table(["quantity", "value"], [
+        ["a posteriori s0", f"{test.sigma0:.4f}"],
+        ["variance factor s0^2", f"{test.sigma0 ** 2:.4f}"],
+        ["v'Pv", f"{test.statistic:.2f}"],
+        [f"chi-square interval (alpha = {test.alpha})", f"[{test.lower:.2f}, {test.upper:.2f}]"],
+        ["test of s0 = 1", verdict],
+    ], align=["l", "r"])
+    if not test.passed:
+        report.paragraph("The variance factor differs significantly from 1: the standard deviations given in the "
+                         "file do not match the residuals (look at the largest residuals and the flagged "
+                         "observations below).")
+    report.paragraph("Standard deviations below are a priori (the sigmas of the file taken as absolute); "
+                     f"multiply by s0 = {test.sigma0:.4f} for the a posteriori values.")
+
+
+def _component_index(component):
+    return int(component.rsplit("[", 1)[1].rstrip("]")) if "[" in component else None
+
+
+def real_components(project, o):
+    """Mask (N, k) of the observed components that are real measurements.
+
+    A partial control point enters as a block of all its coordinates (three
+    for a point, six for a camera station's exterior orientation); only the
+    known coordinates are observations, the others are left out here.
+    """
+    mask = np.ones(o.residuals.shape, dtype=bool)
+    if o.condition not in ("point_coordinates", "observed_exterior"):
+        return mask
+    items = {item.name: item for item in project.control}
+    shift = 3 if o.condition == "observed_exterior" else 0
+    for i, label in enumerate(o.labels):
+        item = items.get(label)
+        if item is None or item.kind != "control_point":
+            continue
+        for c, component in enumerate(o.components):
+            k = _component_index(component)
+            coordinate = None if k is None else k - shift
+            mask[i, c] = coordinate is not None and 0 <= coordinate < 3 and item.value[coordinate] is not None
+    return mask
+
+
+def _control_section(report, project, result, show):
+    report.heading("Relative control after the adjustment")
+    observed = {}
+    for o in result.statistics.observations:
+        if o.condition == "collinearity":
+            continue
+        real = real_components(project, o)
+        for i, label in enumerate(o.labels):
+            for c, component in enumerate(o.components):
+                if real[i, c]:
+                    observed.setdefault(label, []).append((o, i, c, component))
+    rows = []
+    for item in project.control:
+        points = _point_list(item.points)
+        if item.name in observed:
+            for o, i, c, component in observed[item.name]:
+                unit = observation_unit(o.condition, component)
+                rows.append([item.name, item.kind, points, _with_unit(show, unit, o.observed[i, c]),
+                             _with_unit(show, unit, o.residuals[i, c], 3), f"{o.redundancy_numbers[i, c]:.3f}",
+                             f"{o.w[i, c]:+.2f}"])
+        if item.name in result.misclosures:
+            rows.append([item.name, item.kind, points, "constraint",
+                         f"misclosure {_misclosure(show, result.misclosures[item.name])}", "-", "-"])
+    if rows:
+        report.table(["item", "type", "points", "observed", "residual", "redundancy number", "w"], rows,
+                     align=["l", "l", "l", "r", "r", "r", "r"])
+        report.paragraph("Constraints (planes, lines, spheres, circles, exact values) hold exactly; the misclosure "
+                         "is the largest distance of a point from its condition after the adjustment.")
+    else:
+        report.paragraph("The project has no relative control.")
+
+
+ROUND_OFF = 1e-12          # metres: misclosures below this are round-off
+
+
+def _misclosure(show, metres):
+    """A constraint misclosure in the file's unit; round-off shown as such."""
+    if metres < ROUND_OFF:
+        return f"< {show.length(ROUND_OFF):.0e} {show.units.length} (round-off)"
+    return f"{show.length(metres):.2e} {show.units.length}"
+
+
+def _with_unit(show, unit, value, digits=6):
+    return f"{format_value(show.convert(unit, value), digits)} {show.name(unit)}".strip()
+
+
+def _point_list(ids, shown=4):
+    ids = list(ids)
+    return ", ".join(ids) if len(ids) <= shown else ", ".join(ids[:shown - 1]) + f", ... ({len(ids)} points)"
+
+
+def _blunder_section(report, project, result, show, largest):
+    st = result.statistics
+    rows = []
+    for o in st.observations:
+        w = np.where(real_components(project, o), np.abs(o.w), -1.0)
+        for i, c in zip(*np.unravel_index(np.argsort(-w, axis=None)[:largest], o.w.shape)):
+            if w[i, c] >= 0:
+                rows.append((w[i, c], o, i, c))
+    rows.sort(key=lambda r: -r[0])
+    report.heading("Largest residuals and data snooping")
+    report.paragraph(f"Baarda's w-test: w = v / sigma_v, critical value {st.critical_w:.2f} (alpha0 = {st.alpha0}); "
+                     f"MDB = minimal detectable bias at power {st.beta0}.")
+    table = []
+    for _, o, i, c in rows[:largest]:
+        unit = observation_unit(o.condition, o.components[c])
+        flag = "BLUNDER?" if abs(o.w[i, c]) > st.critical_w else ""
+        table.append([o.kind, o.labels[i], o.components[c], _with_unit(show, unit, o.residuals[i, c], 3),
+                      _with_unit(show, unit, o.sigma[i, c], 3), f"{o.redundancy_numbers[i, c]:.3f}",
+                      f"{o.w[i, c]:+.2f}", _with_unit(show, unit, o.mdb[i, c], 3), flag])
+    report.table(["observation", "label", "component", "residual", "sigma", "redundancy number", "w", "MDB", ""],
+                 table, align=["l", "l", "l", "r", "r", "r", "r", "r", "l"])
+    flagged = st.flagged()
+    if flagged:
+        report.paragraph(f"Flagged by data snooping ({len(flagged)}): " + "; ".join(
+            f"{kind} {label} {component} (w = {w:+.2f})" for kind, label, component, w in flagged[:20])
+            + (" ..." if len(flagged) > 20 else "") + ". Check these measurements; remove or re-measure the "
+            "largest one first and adjust again.")
+    else:
+        report.paragraph("No observation is flagged by data snooping.")
+
+
+def _photos_section(report, result, show):
+    report.heading("Exterior orientation of the photos")
+    covariances = result.photo_covariances()
+    rows = []
+    for k, (pid, e) in enumerate(result.photos.items()):
+        s = np.sqrt(np.clip(np.diagonal(covariances[k]), 0.0, None))
+        rows.append([pid] + [f"{format_value(show.angle(e[i]))} ± {format_value(show.angle(s[i]), 2)}"
+                             for i in range(3)]
+                    + [f"{format_value(show.length(e[i]))} ± {format_value(show.length(s[i]), 2)}"
+                       for i in range(3, 6)])
+    u = show.units
+    report.table(["photo", f"omega ({u.angle})", f"phi ({u.angle})", f"kappa ({u.angle})",
+                  f"X ({u.length})", f"Y ({u.length})", f"Z ({u.length})"], rows,
+                 align=["l"] + ["r"] * 6)
+
+
+def _shapes_section(report, result, show):
+    if not result.shapes:
+        return
+    report.heading("Shapes")
+    rows = []
+    for name, params in result.shapes.items():
+        s = np.sqrt(np.clip(np.diag(result.covariance(name)), 0.0, None))
+        kind = result.shape_kinds[name]
+        if kind == "sphere":
+            a, b, c, d = params
+            radius = float(np.sqrt(max(d + a * a + b * b + c * c, 0.0)))
+            rows.append([name, kind, f"({format_value(show.length(a))}, {format_value(show.length(b))}, "
+                         f"{format_value(show.length(c))})", format_value(show.length(radius)),
+                         f"a, b, c ± {', '.join(format_value(show.length(v), 2) for v in s[:3])}"])
+        else:
+            rows.append([name, kind, "(" + ", ".join(format_value(show.length(v)) for v in params[:3]) + ")",
+                         f"{format_value(show.length(params[3]))} ± {format_value(show.length(s[3]), 2)}",
+                         "centre ± " + ", ".join(format_value(show.length(v), 2) for v in s[:3])])
+    report.table(["shape", "type", f"centre ({show.units.length})", f"radius ({show.units.length})",
+                  "standard deviations"], rows, align=["l", "l", "l", "r", "l"])
+
+
+def _points_section(report, result, show):
+    report.heading("Object points")
+    covariances = result.point_covariances()
+    rows = []
+    for j, (pid, X) in enumerate(result.points.items()):
+        s = np.sqrt(np.clip(np.diagonal(covariances[j]), 0.0, None))
+        rows.append([pid] + [format_value(show.length(v)) for v in X] + [format_value(show.length(v), 2) for v in s])
+    u = show.units.length
+    report.table(["point", f"X ({u})", f"Y ({u})", f"Z ({u})", "sX", "sY", "sZ"], rows)
+
+
+# ---------------------------------------------------------------------------
+# Results as JSON (``--out``): same ids as the input, units of the input
+# ---------------------------------------------------------------------------
+
+def _finite_or_none(value):
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def bundle_result_dict(project, result):
+    """The ``photolib-result`` dict of a bundle adjustment (see docs/project-format.md)."""
+    show = Display(project.units)
+    st = result.statistics
+    test = st.variance
+    out = {"format": "photolib-result", "version": 1, "source": str(project.source), "system": "simultaneous",
+           "units": project.units.as_dict(), "converged": bool(result.converged), "iterations": result.iterations,
+           "history": [{"iteration": h["iteration"], "max_correction": h["max_correction"],
+                        "sigma0": _finite_or_none(h["sigma0"])} for h in result.history],
+           "statistics": {"observations": result.n_observations, "unknowns": result.n_unknowns,
+                          "constraints": result.n_constraints, "datum_rows": result.datum_rows,
+                          "redundancy": result.redundancy, "sigma0": _finite_or_none(test.sigma0),
+                          "variance_factor": _finite_or_none(test.sigma0 ** 2), "vtpv": test.statistic,
+                          "chi_square_interval": [_finite_or_none(test.lower), _finite_or_none(test.upper)],
+                          "alpha": test.alpha, "variance_test_passed": bool(test.passed),
+                          "redundancy_number_sum": st.redundancy_number_sum,
+                          "critical_w": st.critical_w, "alpha0": st.alpha0, "beta0": st.beta0,
+                          "standard_deviations": "a priori"}}
+    if result.datum is not None:
+        out["datum"] = {"method": result.datum_method, "defect": result.datum.defect,
+                        "status": dict(result.datum.status), "free": list(result.datum.free),
+                        "singular_values": [float(s) for s in result.datum.singular_values]}
+    photo_cov = result.photo_covariances()
+    out["photos"] = []
+    for k, (pid, e) in enumerate(result.photos.items()):
+        s = np.sqrt(np.clip(np.diagonal(photo_cov[k]), 0.0, None))
+        convert = [show.angle] * 3 + [show.length] * 3
+        out["photos"].append({"id": pid, "exterior": {n: f(v) for n, f, v in zip(EXTERIOR_NAMES, convert, e)},
+                              "sigma": {n: f(v) for n, f, v in zip(EXTERIOR_NAMES, convert, s)}})
+    point_cov = result.point_covariances()
+    out["points"] = []
+    for j, (pid, X) in enumerate(result.points.items()):
+        s = np.sqrt(np.clip(np.diagonal(point_cov[j]), 0.0, None))
+        out["points"].append({"id": pid, "X": show.length(X[0]), "Y": show.length(X[1]), "Z": show.length(X[2]),
+                              "sigma": [show.length(v) for v in s]})
+    out["shapes"] = [{"name": name, "type": result.shape_kinds[name],
+                      "parameters": [show.length(v) if k < 3 or result.shape_kinds[name] == "circle"
+                                     else float(v) / project.units.to_m ** 2 for k, v in enumerate(params)]}
+                     for name, params in result.shapes.items()]
+    out["photo_coordinates"], out["control"] = _observation_rows(project, result, show)
+    out["flagged"] = [{"observation": kind, "label": label, "component": component, "w": w}
+                      for kind, label, component, w in st.flagged()]
+    return out
+
+
+def _observation_rows(project, result, show):
+    """Residuals, redundancy numbers, w and MDB of photo coordinates and of the observed control."""
+    photo_rows, control_rows = [], []
+    index = {(o.point, o.photo): o for o in project.photo_coordinates}
+    for o in result.statistics.observations:
+        real = real_components(project, o)
+        for i, label in enumerate(o.labels):
+            if o.condition == "collinearity":
+                point, photo = label.split(" on ", 1)
+                source = index.get((point, photo))
+                row = {"photo": photo, "point": point}
+                for c, component in enumerate(o.components):
+                    row[f"v{component}"] = show.photo(o.residuals[i, c])
+                row["redundancy_number"] = [float(v) for v in o.redundancy_numbers[i]]
+                row["w"] = [float(v) for v in o.w[i]]
+                row["mdb"] = [show.photo(v) if np.isfinite(v) else None for v in o.mdb[i]]
+                if source is not None:
+                    row["index"] = source.index
+                photo_rows.append(row)
+                continue
+            for c, component in enumerate(o.components):
+                if not real[i, c]:
+                    continue
+                unit = observation_unit(o.condition, component)
+                control_rows.append({"name": label, "type": o.kind, "component": component,
+                                     "observed": show.convert(unit, o.observed[i, c]),
+                                     "residual": show.convert(unit, o.residuals[i, c]),
+                                     "sigma": show.convert(unit, o.sigma[i, c]),
+                                     "redundancy_number": float(o.redundancy_numbers[i, c]),
+                                     "w": float(o.w[i, c]),
+                                     "mdb": show.convert(unit, o.mdb[i, c]) if np.isfinite(o.mdb[i, c]) else None})
+    for name, misclosure in result.misclosures.items():
+        control_rows.append({"name": name, "type": "constraint", "misclosure": show.length(misclosure)})
+    return photo_rows, control_rows
+
+
+# ---------------------------------------------------------------------------
+# Figures (``--figures``): rendered to PNG bytes, written by the caller
+# ---------------------------------------------------------------------------
+
+FIGURE_SIZE = (8.0, 6.0)
+FIGURE_DPI = 120
+
+
+def _png(fig):
+    import io
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=FIGURE_DPI, metadata={"Software": None})
+    return buffer.getvalue()
+
+
+def _error_ellipse(cov2, k=2.4477):
+    """Half axes and angle of the k-sigma ellipse (95 % for k = 2.4477) of a 2 x 2 covariance."""
+    w, V = np.linalg.eigh(cov2)
+    w = np.clip(w, 0.0, None)
+    return k * np.sqrt(w[1]), k * np.sqrt(w[0]), math.degrees(math.atan2(V[1, 1], V[0, 1]))
+
+
+def bundle_figures(project, result):
+    """{file name: PNG bytes}: plan with error ellipses, residuals and redundancy numbers."""
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Ellipse
+    show = Display(project.units)
+    figures = {}
+
+    fig = Figure(figsize=FIGURE_SIZE)
+    ax = fig.add_subplot()
+    X = np.array([show.length(v) for p in result.points.values() for v in p]).reshape(-1, 3)
+    C = np.array([show.length(v) for e in result.photos.values() for v in e[3:]]).reshape(-1, 3)
+    cov = result.point_covariances() / project.units.to_m ** 2
+    sizes = [max(_error_ellipse(c[:2, :2])[0], 1e-300) for c in cov]
+    extent = float(np.ptp(np.vstack([X[:, :2], C[:, :2]]), axis=0).max()) or 1.0
+    exaggeration = 10 ** math.floor(math.log10(0.03 * extent / max(float(np.median(sizes)), 1e-300)))
+    ax.scatter(X[:, 0], X[:, 1], s=4, color="0.3", label="object points")
+    for (x, y), c in zip(X[:, :2], cov):
+        a, b, angle = _error_ellipse(c[:2, :2])
+        ax.add_patch(Ellipse((x, y), 2 * a * exaggeration, 2 * b * exaggeration, angle=angle, fill=False,
+                             color="tab:red", linewidth=0.6))
+    ax.scatter(C[:, 0], C[:, 1], marker="^", s=40, color="tab:blue", label="camera stations")
+    for pid, (x, y, _) in zip(result.photos, C):
+        ax.annotate(pid, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel(f"X ({project.units.length})")
+    ax.set_ylabel(f"Y ({project.units.length})")
+    ax.set_title(f"Plan: 95 % error ellipses x {exaggeration:g} ({result.datum_method})")
+    ax.legend(loc="best", fontsize=8)
+    figures["plan.png"] = _png(fig)
+
+    st = result.statistics
+    fig = Figure(figsize=FIGURE_SIZE)
+    ax1, ax2 = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 1, 2)
+    masks = [real_components(project, o) for o in st.observations]
+    w = np.concatenate([o.w[m] for o, m in zip(st.observations, masks)]) if masks else np.zeros(0)
+    r = np.concatenate([o.redundancy_numbers[m] for o, m in zip(st.observations, masks)]) if masks else np.zeros(0)
+    ax1.hist(w, bins=40, color="tab:blue")
+    for sign in (-1, 1):
+        ax1.axvline(sign * st.critical_w, color="tab:red", linestyle="--")
+    ax1.set_xlabel("w-statistic (Baarda)")
+    ax1.set_ylabel("observations")
+    ax1.set_title(f"Data snooping: {len(st.flagged())} flagged beyond +-{st.critical_w:.2f}")
+    ax2.hist(r, bins=40, range=(0.0, 1.0), color="tab:green")
+    ax2.set_xlabel("redundancy number")
+    ax2.set_ylabel("observations")
+    ax2.set_title(f"Redundancy numbers (sum {st.redundancy_number_sum:.1f} = r = {result.redundancy})")
+    fig.tight_layout()
+    figures["residuals.png"] = _png(fig)
+    return figures
+
+
+# ---------------------------------------------------------------------------
+# The sequential system: absolute orientation of a model
+# ---------------------------------------------------------------------------
+
+SEVEN = ("s", "omega", "phi", "kappa", "Cx", "Cy", "Cz")
+PARAMETER_UNITS = {"s": "", "omega": "angle", "phi": "angle", "kappa": "angle",
+                   "Cx": "length", "Cy": "length", "Cz": "length"}
+STATUS_WORDS = {"determined": "determined by the control", "conditional": "solved, given the held ones",
+                "held": "HELD at its default: not determined", "free": "NOT determined (initial value kept)"}
+
+
+def transformed_points(model, result):
+    """{id: (X (3,), covariance (3, 3))}: Eq. (1) X = s R x + C of every model point and camera station.
+
+    The covariance propagates the parameter covariance and the model-coordinate
+    sigma through the generated Jacobians of Eq. (1) (``absolute_control``),
+    neglecting the correlation between the parameters and the point's own
+    model coordinates (exact for points that carry no control).
+    """
+    from .generated.sequential import absolute_control
+    ids = [p.id for p in model.model_points]
+    x = np.array([p.xyz for p in model.model_points]).reshape(-1, 3)
+    orientation = np.tile([result.parameters[p] for p in SEVEN], (len(x), 1))
+    F, J = absolute_control(orientation, x, np.zeros_like(x))
+    Jo, Jm = J["orientation"], J["model_point"]
+    cov = (np.einsum("nij,jk,nlk->nil", Jo, np.asarray(result.covariance), Jo)
+           + model.sigma ** 2 * np.einsum("nij,nlj->nil", Jm, Jm))
+    return {pid: (F[n], cov[n]) for n, pid in enumerate(ids)}
+
+
+def _label_unit(model, label):
+    """Unit of an observed-value residual labelled ``name`` or ``name.X``."""
+    kinds = {item.name: item.kind for item in model.control}
+    kind = kinds.get(label, kinds.get(label.rsplit(".", 1)[0], "distance"))
+    return "angle" if kind.endswith("angle") else "length"
+
+
+def orientation_report(model, result, largest=10, critical=3.29):
+    """The :class:`Report` of an absolute orientation of a :class:`photolib.project.ModelProject`."""
+    show = Display(model.units)
+    u = model.units
+    report = Report(f"Absolute orientation of {model.source}")
+    if model.title:
+        report.paragraph(model.title)
+    n_cameras = sum(p.camera_station for p in model.model_points)
+    report.paragraph(
+        f"{len(model.model_points) - n_cameras} model points and {n_cameras} camera stations, model-coordinate "
+        f"standard deviation {format_value(show.length(model.sigma))} {u.length}; relative control: "
+        f"{_count_kinds(model.control)}. X = s R x + C, Eq. (1), R = R_kappa R_phi R_omega; lengths in "
+        f"{u.length}, angles in {u.angle}.")
+
+    report.heading("What the relative control determines")
+    det = result.determinability
+    rows = []
+    for p in SEVEN:
+        unit = PARAMETER_UNITS[p]
+        value = show.convert(unit, result.parameters[p])
+        std = result.std[p]
+        rows.append([p, format_value(value), "-" if not np.isfinite(std) else format_value(show.convert(unit, std), 3),
+                     show.name(unit), STATUS_WORDS.get(result.status[p], result.status[p])])
+    report.table(["parameter", "value", "std", "unit", "status"], rows, align=["l", "r", "r", "l", "l"])
+    report.paragraph(f"Rank of the conditions with respect to the seven parameters: {det.rank} of 7. "
+                     f"Determined: {', '.join(det.determined) or 'none'}. "
+                     f"Free: {'; '.join(det.free) or 'none'}.")
+    report.paragraph("Singular values: " + " ".join(f"{v:.3e}" for v in det.singular_values) + ".")
+    if result.held:
+        report.paragraph("Held: " + ", ".join(f"{p} = {format_value(show.convert(PARAMETER_UNITS[p], v))}"
+                                              for p, v in result.held.items())
+                         + f". Rule: {result.rule}.")
+    for note in result.notes:
+        report.paragraph(f"Note: {note}")
+
+    report.heading("Redundancy and the variance factor")
+    from .statistics import variance_test
+    r = int(result.redundancy)
+    s0 = float(result.sigma0)
+    report.paragraph(f"{result.conditions} conditions, redundancy r = {r}, {result.iterations} iterations; "
+                     f"standard deviations {result.std_basis}.")
+    if r > 0 and np.isfinite(s0):
+        test = variance_test(s0 ** 2 * r, r)
+        report.table(["quantity", "value"], [
+            ["a posteriori s0", f"{s0:.4f}"], ["v'Pv", f"{test.statistic:.3f}"],
+            [f"chi-square interval (alpha = {test.alpha})", f"[{test.lower:.3f}, {test.upper:.3f}]"],
+            ["test of s0 = 1", "accepted" if test.passed else "REJECTED"]], align=["l", "r"])
+    else:
+        report.paragraph("No redundancy: the variance factor cannot be estimated (the unique case).")
+
+    ids = {p.id for p in model.model_points}
+    observed = [(k, v) for k, v in result.residuals.items() if k not in ids]
+    report.heading("Relative control: residuals of the observed values")
+    if observed:
+        report.table(["item", "residual"], [[k, _with_unit(show, _label_unit(model, k), float(np.ravel(v)[0]), 3)]
+                                            for k, v in observed], align=["l", "r"])
+    else:
+        report.paragraph("No observed values (distances, angles, radii, coordinates): the control is made of "
+                         "conditions only.")
+
+    report.heading("Largest model-coordinate residuals")
+    sigma = model.sigma
+    residual_rows = []
+    for pid, v in result.residuals.items():
+        if pid in ids:
+            v = np.asarray(v, float).reshape(-1)
+            for axis, value in zip("xyz", v):
+                residual_rows.append((abs(value) / sigma, pid, axis, value))
+    residual_rows.sort(key=lambda t: -t[0])
+    flagged = [t for t in residual_rows if t[0] > critical]
+    report.table(["point", "coordinate", "residual", "v / sigma", ""],
+                 [[pid, axis, _with_unit(show, "length", value, 3), f"{ratio:.2f}", "BLUNDER?" if ratio > critical else ""]
+                  for ratio, pid, axis, value in residual_rows[:largest]], align=["l", "l", "r", "r", "l"])
+    report.paragraph(f"|v| / sigma never exceeds Baarda's |w| = |v| / sigma_v (sigma_v <= sigma), so a residual "
+                     f"above {critical} is flagged by the w-test too. Flagged: "
+                     + (", ".join(f"{pid} {axis}" for _, pid, axis, _ in flagged) if flagged else "none") + ".")
+
+    if result.shape_parameters:
+        report.heading("Shapes")
+        report.table(["shape", "parameters (object space)"],
+                     [[name, ", ".join(f"{k} = {format_value(show.length(v)) if k != 'd' else format_value(v)}"
+                                       for k, v in params.items())] for name, params in result.shape_parameters.items()],
+                     align=["l", "l"])
+
+    report.heading("Object coordinates of the model points, X = s R x + C")
+    rows = []
+    for pid, (X, cov) in transformed_points(model, result).items():
+        s = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        rows.append([pid] + [format_value(show.length(v)) for v in X] + [format_value(show.length(v), 2) for v in s])
+    report.table(["point", f"X ({u.length})", f"Y ({u.length})", f"Z ({u.length})", "sX", "sY", "sZ"], rows)
+    if result.held:
+        report.paragraph("These coordinates depend on the held parameters: only what the control determines "
+                         "is meaningful (for example heights differences when the model is levelled).")
+    return report
+
+
+def orientation_result_dict(model, result):
+    """The ``photolib-result`` dict of an absolute orientation."""
+    show = Display(model.units)
+    det = result.determinability
+    r, s0 = int(result.redundancy), float(result.sigma0)
+    parameters = {}
+    for p in SEVEN:
+        unit = PARAMETER_UNITS[p]
+        std = result.std[p]
+        parameters[p] = {"value": show.convert(unit, result.parameters[p]),
+                         "sigma": show.convert(unit, std) if np.isfinite(std) else None,
+                         "status": result.status[p]}
+    ids = {p.id for p in model.model_points}
+    cameras = {p.id for p in model.model_points if p.camera_station}
+    points = []
+    for pid, (X, cov) in transformed_points(model, result).items():
+        entry = {"id": pid, "X": show.length(X[0]), "Y": show.length(X[1]), "Z": show.length(X[2]),
+                 "sigma": [show.length(v) for v in np.sqrt(np.clip(np.diag(cov), 0.0, None))]}
+        if pid in cameras:
+            entry["camera_station"] = True
+        if pid in result.residuals:
+            entry["residual"] = [show.length(v) for v in np.asarray(result.residuals[pid], float).reshape(-1)]
+        points.append(entry)
+    return {"format": "photolib-result", "version": 1, "source": str(model.source), "system": "sequential",
+            "units": {"length": model.units.length, "angle": model.units.angle},
+            "iterations": int(result.iterations),
+            "parameters": parameters, "held": {p: show.convert(PARAMETER_UNITS[p], v) for p, v in result.held.items()},
+            "rule": result.rule if result.held else None, "notes": list(result.notes),
+            "determinability": {**det.as_dict(), "singular_values": [float(v) for v in det.singular_values]},
+            "statistics": {"conditions": int(result.conditions), "redundancy": r,
+                           "sigma0": s0 if np.isfinite(s0) else None, "standard_deviations": result.std_basis},
+            "control": [{"label": k, "residual": show.convert(_label_unit(model, k), float(np.ravel(v)[0]))}
+                        for k, v in result.residuals.items() if k not in ids],
+            "shapes": {name: {k: float(v) for k, v in params.items()} for name, params in result.shape_parameters.items()},
+            "points": points}
+
+
+def orientation_figures(model, result):
+    """{file name: PNG bytes}: the oriented points in plan and elevation, and the residuals."""
+    from matplotlib.figure import Figure
+    show = Display(model.units)
+    points = transformed_points(model, result)
+    X = np.array([show.length(v) for X, _ in points.values() for v in X]).reshape(-1, 3)
+    controlled = {p for item in model.control for p in item.points}
+    mask = np.array([pid in controlled for pid in points])
+    fig = Figure(figsize=FIGURE_SIZE)
+    ax1, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    for ax, (i, j), title in ((ax1, (0, 1), "plan"), (ax2, (0, 2), "elevation (X, Z)")):
+        ax.scatter(X[~mask, i], X[~mask, j], s=6, color="0.5", label="model points")
+        ax.scatter(X[mask, i], X[mask, j], s=12, color="tab:red", label="points in the control")
+        ax.set_xlabel(f"{'XYZ'[i]} ({model.units.length})")
+        ax.set_ylabel(f"{'XYZ'[j]} ({model.units.length})")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(title)
+    ax1.legend(loc="best", fontsize=7)
+    held = ", ".join(result.held) or "none"
+    fig.suptitle(f"Eq. (1) with the estimated parameters (held: {held})")
+    fig.tight_layout()
+    figures = {"oriented_model.png": _png(fig)}
+
+    ids = [pid for pid in points if pid in result.residuals]
+    if ids:
+        v = np.array([np.asarray(result.residuals[pid], float).reshape(-1) for pid in ids]) / model.sigma
+        fig = Figure(figsize=FIGURE_SIZE)
+        ax = fig.add_subplot()
+        order = np.argsort(-np.abs(v).max(axis=1))[:40]
+        for k, axis in enumerate("xyz"):
+            ax.bar(np.arange(len(order)) + (k - 1) * 0.27, v[order, k], width=0.27, label=axis)
+        ax.set_xticks(np.arange(len(order)))
+        ax.set_xticklabels([ids[n] for n in order], rotation=90, fontsize=6)
+        ax.axhline(3.29, color="tab:red", linestyle="--")
+        ax.axhline(-3.29, color="tab:red", linestyle="--")
+        ax.set_ylabel("model-coordinate residual / sigma")
+        ax.set_title("Largest model-coordinate residuals")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        figures["model_residuals.png"] = _png(fig)
+    return figures
