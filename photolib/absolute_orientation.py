@@ -59,6 +59,7 @@ import numpy as np
 
 from .control import ControlError, ControlItem
 from .determinability import Determinability, analyse, build_conditions, rank_analysis
+from .generated.sequential import absolute_control
 from .rotation import opk_from_matrix, rotation_kappa, rotation_opk, rotation_omega, rotation_phi
 from .sequential import (AdjustmentError, Chain, Observations, _check_angle, _points, _solve_normal,
                          _weight_of_conditions, _wrap, assemble, circle_fit, gauss_helmert, independent_rows,
@@ -279,6 +280,7 @@ class _Problem:
     obs: Observations
     names: list
     context: str
+    items: list
     rows: np.ndarray = None
 
     def assemble(self, x, v=None):
@@ -288,27 +290,56 @@ class _Problem:
         return gauss_helmert(self.terms, x0, self.obs, names=self.names, context=self.context,
                              rows=self.rows, **kwargs)
 
+    def object_coordinates(self, x, v):
+        """Eq. (1) of the adjusted model coordinates: (object points, camera stations)."""
+        adjusted = self.obs.values + v
+        R = rotation_opk(*x[1:4])
+        X = {pid: x[0] * R @ adjusted[self.obs.point(pid, None)] + x[4:7] for pid in self.obs.point_ids}
+        cams = self.obs.camera_ids
+        return {p: c for p, c in X.items() if p not in cams}, {p: c for p, c in X.items() if p in cams}
 
-def _euler_null_space(problem, x, v):
+    def determinability(self, x, v):
+        """The tangent analysis (photolib.determinability) at x and the adjusted coordinates l + v.
+
+        With a known model sigma, directions known worse than MAX_STD count as free.
+        """
+        points, cams = self.object_coordinates(x, v)
+        sigma = None if self.obs.sigma is None else x[0] * self.obs.sigma
+        return analyse(self.items, points, cams, sigma=sigma, max_std=MAX_STD)
+
+
+def _euler_null_space(problem, x, v, centred=False, statistical=True):
     """Rank, null space (7, k) in scaled units, and the unit scales of Eq. (1)'s parameters.
 
-    Evaluated at parameters x and adjusted observations l + v that satisfy
-    the conditions (elsewhere the scale column is proportional to the
-    misclosure and looks informative).  Scaled units: ds / s, radians,
-    translations in units of the control's size.
+    The rank comes from the tangent analysis about the control's centroid
+    (photolib.determinability), at parameters x and adjusted observations
+    l + v that satisfy the conditions (elsewhere the scale column is
+    proportional to the misclosure and looks informative); ``statistical``
+    counts directions known worse than MAX_STD as free (with a known sigma).
+    The null space in Eq. (1)'s parameters is then the 7 - rank weakest
+    directions of their whitened Jacobian; ``centred`` refers C to the
+    control's centroid x_c instead of the model origin (X = s R (x - x_c) + C'),
+    so that a free rotation or scale does not drag a translation along.
+    Scaled units: ds / s, radians, translations in units of the control's size.
     """
+    points, cams = problem.object_coordinates(x, v)
+    sigma = None if problem.obs.sigma is None or not statistical else x[0] * problem.obs.sigma
+    rank = analyse(problem.items, points, cams, sigma=sigma, max_std=MAX_STD).rank
     F, A, B, _ = problem.assemble(x, v)
     obs = problem.obs
-    P = np.array([obs.values[obs.point(pid, None)] for pid in obs.point_ids]) * x[0]
-    L = float(np.sqrt(np.mean(np.sum((P - P.mean(axis=0)) ** 2, axis=1)))) if len(P) else 1.0
+    model = np.array([obs.values[obs.point(pid, None)] for pid in obs.point_ids])
+    L = float(np.sqrt(np.mean(np.sum((model - model.mean(axis=0)) ** 2, axis=1)))) * x[0] if len(model) else 1.0
     L = L if L > 0 else 1.0
+    if centred and len(model):
+        J = absolute_control(x[:7], model.mean(axis=0), np.zeros(3))[1]["orientation"]
+        B = B.copy()
+        B[:, :4] -= B[:, 4:7] @ J[:, :4]
     scale = np.array([x[0], 1.0, 1.0, 1.0, L, L, L])
-    min_singular = 1.0 / MAX_STD if obs.sigma is not None else 0.0
-    rank, _, null, _ = rank_analysis(A, B, obs.variances, scale, reference=L, min_singular=min_singular)
+    _, _, null, _ = rank_analysis(A, B, obs.variances, scale, reference=L, rank=rank)
     return rank, null, scale
 
 
-def _undetermined(problem, adj, held, seed=7):
+def _undetermined(problem, adj, held, statistical=True, seed=7):
     """(7,) bool: parameters NOT fixed by the data, tested over the solution set.
 
     A parameter is determined when it is orthogonal to the null space at the
@@ -319,7 +350,7 @@ def _undetermined(problem, adj, held, seed=7):
     where kappa looks determined to first order for a plane parallel to XZ).
     """
     x = adj.parameters
-    rank, null, scale = _euler_null_space(problem, x, adj.residuals)
+    rank, null, scale = _euler_null_space(problem, x, adj.residuals, statistical=statistical)
     free = np.sum(null ** 2, axis=1) > 1e-9 if rank < 7 else np.zeros(7, bool)
     if not held:
         return free
@@ -333,7 +364,7 @@ def _undetermined(problem, adj, held, seed=7):
     except AdjustmentError:
         return free
     other = second.parameters
-    _, null2, _ = _euler_null_space(problem, other, second.residuals)
+    _, null2, _ = _euler_null_space(problem, other, second.residuals, statistical=statistical)
     diff = other[:7] - x[:7]
     diff[1:4] = [_wrap(d) for d in diff[1:4]]
     moved = np.abs(diff) > 1e-7 * (1.0 + np.abs(x[:7]))
@@ -378,13 +409,12 @@ def _up_side(x, up):
     return R[2] @ (np.array([0.0, 0.0, 1.0]) if up is None else np.asarray(up, float))
 
 
-def _solve_held(problem, x0, k, null, up):
+def _solve_held(problem, x0, k, null, up, reference_vpv=None):
     """(adjustment, held set): k parameters held at their defaults, the others solved.
 
     The first candidate set (see :func:`_candidates`) whose solution fits as
     well as the unconstrained problem (no gain by freeing the held ones) and
-    keeps the model's up side up.  Falls back to minimum-norm corrections
-    from the initial values (held set empty) when none does.
+    keeps the model's up side up (and a positive scale); None when none does.
     """
     for H in _candidates(null, x0, k)[:16]:
         start = x0.copy()
@@ -398,13 +428,47 @@ def _solve_held(problem, x0, k, null, up):
         except AdjustmentError:
             continue
         allowed = 1e-8 * max(adj.vpv, 1.0) + (25.0 if problem.obs.sigma is not None else 0.0)
-        if gain <= allowed and _up_side(adj.parameters, up) * _up_side(x0, up) > 0:
+        fits = reference_vpv is None or adj.vpv <= reference_vpv + 25.0
+        if gain <= allowed and fits and adj.parameters[0] > 0 and _up_side(adj.parameters, up) * _up_side(x0, up) > 0:
             return adj, H
-    try:
-        return problem.solve(x0, nullity=k), ()
-    except AdjustmentError as exc:
-        raise AdjustmentError(f"{problem.context}: {k} direction(s) are not determined and no choice of "
-                              f"held parameters fits the data ({exc})") from None
+    return None
+
+
+def _solve(problem, x0, v, up, notes, at=None):
+    """(adjustment, held set, rank, statistical) from initial values x0; ranks measured at ``at`` (default x0).
+
+    First the numerically free directions are held (exact symmetries of the
+    control: holding them cannot change the fit).  With a known sigma,
+    directions that are determined but known worse than MAX_STD are held
+    too, if a held set fits as well as leaving them free (v^T P v larger by
+    at most 25); otherwise they are solved and said to be weakly determined.
+    """
+    at = x0 if at is None else at
+    rank, null, _ = _euler_null_space(problem, at, v, centred=True, statistical=False)
+    if rank == 7:
+        reference, held = problem.solve(x0), ()
+    else:
+        found = _solve_held(problem, x0, 7 - rank, null, up)
+        if found is None:
+            notes.append("no held set fitted as well as the free problem: the undetermined directions keep their "
+                         "initial values (minimum-norm corrections)")
+            try:
+                return problem.solve(x0, nullity=7 - rank), (), rank, False
+            except AdjustmentError as exc:
+                raise AdjustmentError(f"{problem.context}: {7 - rank} direction(s) are not determined and no "
+                                      f"choice of held parameters fits the data ({exc})") from None
+        reference, held = found
+    if problem.obs.sigma is None:
+        return reference, held, rank, False
+    weak_rank, weak_null, _ = _euler_null_space(problem, at, v, centred=True, statistical=True)
+    if weak_rank == rank:
+        return reference, held, rank, True
+    found = _solve_held(problem, x0, 7 - weak_rank, weak_null, up, reference_vpv=reference.vpv)
+    if found is not None:
+        return found[0], found[1], weak_rank, True
+    notes.append(f"{rank - weak_rank} direction(s) are only weakly determined (standard deviation above "
+                 f"{MAX_STD}) and holding them would not fit the data: they were solved; see the standard deviations")
+    return reference, held, rank, False
 
 
 def _dependent_rows_note(problem, x0):
@@ -451,20 +515,15 @@ def absolute_orientation(model, items, sigma=None, up=None):
         return np.array([x7[0] * rotation_opk(*x7[1:4]) @ np.asarray(lookup[p], float) + x7[4:7] for p in ids])
     terms, shape_names, shape_values = build_conditions(items, obs, Chain.full(0), object_xyz)
     problem = _Problem(terms, obs, list(PARAMETERS) + shape_names,
-                       f"absolute orientation with {', '.join(repr(i.name) for i in items)}")
+                       f"absolute orientation with {', '.join(repr(i.name) for i in items)}", items)
     x0 = np.concatenate([x7, shape_values])
     notes = [n for n in [_dependent_rows_note(problem, x0)] if n]
     shapes_only = np.arange(len(x0)) >= 7     # first adjust the observations alone, at the initial values
     pre = problem.solve(x0, solve=shapes_only)
     x0 = pre.parameters
-    rank, null, _ = _euler_null_space(problem, x0, pre.residuals)
-    for attempt in range(2):
-        k = 7 - rank
-        adj, held = (problem.solve(x0), ()) if k == 0 else _solve_held(problem, x0, k, null, up)
-        rank_after, null_after, _ = _euler_null_space(problem, adj.parameters, adj.residuals)
-        if rank_after == rank:
-            break
-        rank, null, x0 = rank_after, null_after, adj.parameters.copy()
+    adj, held, rank, statistical = _solve(problem, x0, pre.residuals, up, notes)
+    if _euler_null_space(problem, adj.parameters, adj.residuals, statistical=statistical)[0] != rank:
+        adj, held, rank, statistical = _solve(problem, x0, adj.residuals, up, notes, at=adj.parameters)
     wrong = _sides_against_axis(items, lookup, adj.parameters)
     if wrong:                 # X2 - X1 = 0 holds for kappa and kappa + pi: take the root with the side along +axis
         flipped = adj.parameters.copy()
@@ -479,24 +538,20 @@ def absolute_orientation(model, items, sigma=None, up=None):
         notes.append("kappa is fixed only modulo pi: a plane parallel to XZ or YZ has no sense; of the two "
                      "solutions the one nearer kappa = 0 is reported (a directed side along X or Y, or two "
                      "control points known in plan, would decide)")
-    if k and not held:
-        notes.append("no held set fitted as well as the free problem: the undetermined directions keep "
-                     "their initial values (minimum-norm corrections)")
     x = adj.parameters
+    if x[0] <= 0:
+        raise AdjustmentError(f"{problem.context}: the adjustment ended at a negative scale (a reflection); "
+                              "check the control for blunders")
     _check_vertical_plane_pairs(items, lookup, x)
     a_priori = sigma is not None
     factor = 1.0 if a_priori else (adj.sigma0 if adj.redundancy > 0 else float("nan"))
-    free = _undetermined(problem, adj, held)
+    free = _undetermined(problem, adj, held, statistical)
     undetermined = "conditional" if held or not free.any() else "free"
     status = {p: "held" if p in held else undetermined if free[j] else "determined"
               for j, p in enumerate(PARAMETERS)}
     std = {p: (float("nan") if status[p] == "held" else float(math.sqrt(max(adj.covariance[j, j], 0.0)) * factor))
            for j, p in enumerate(PARAMETERS)}
-    adjusted = obs.values + adj.residuals
-    R = rotation_opk(*x[1:4])
-    X = {pid: x[0] * R @ adjusted[obs.point(pid, None)] + x[4:7] for pid in obs.point_ids}
-    det = analyse(items, {p: v for p, v in X.items() if p not in cams}, {p: v for p, v in X.items() if p in cams},
-                  sigma=None if sigma is None else x[0] * sigma, max_std=MAX_STD)
+    det = problem.determinability(x, adj.residuals)
     shapes = {}
     for j, nm in enumerate(shape_names):
         item_name, label = nm.rsplit(".", 1)

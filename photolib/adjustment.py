@@ -266,6 +266,8 @@ class Parameters:
 
 
 class _UnionFind:
+    """Disjoint sets of points and shapes (nodes) tied together by relative control."""
+
     def __init__(self, n):
         self.parent = np.arange(n)
 
@@ -278,12 +280,21 @@ class _UnionFind:
         return root
 
     def union_rows(self, nodes):
-        """Unite the nodes of each row of ``nodes`` (instances x nodes)."""
+        """Unite the nodes of each row of ``nodes`` (instances x nodes); few rows: relative control."""
         for row in nodes:
             roots = {self.find(int(n)) for n in row}
             first = roots.pop()
             for r in roots:
                 self.parent[r] = first
+
+    def roots(self):
+        """The root of every node (vectorized pointer jumping)."""
+        parent = self.parent.copy()
+        while True:
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                return parent
+            parent = grand
 
 
 @dataclass
@@ -346,19 +357,17 @@ class Layout:
             nodes = [self._node(u) for u in term.unknowns if u.kind != "photo"]
             if len(nodes) > 1:
                 uf.union_rows(np.column_stack(nodes))
-        roots = np.array([uf.find(i) for i in range(n_points + n_shapes)], dtype=int)
-        _, group = np.unique(roots, return_inverse=True)
+        _, group = np.unique(uf.roots(), return_inverse=True)
         self.node_group = group.reshape(-1)
         self.n_groups = int(group.max()) + 1 if len(group) else 0
         # local offsets: points first (3 each), then shapes (4 each), in index order
         size = np.where(np.arange(n_points + n_shapes) < n_points, 3, 4)
-        order = np.lexsort((np.arange(len(size)) >= n_points, self.node_group))
+        order = np.lexsort((np.arange(len(size)), np.arange(len(size)) >= n_points, self.node_group))
+        before = np.cumsum(size[order]) - size[order]                  # unknowns before, in storage order
+        first = np.searchsorted(self.node_group[order], np.arange(self.n_groups))
         self.node_local = np.empty(len(size), dtype=int)
-        self.group_unknowns = np.zeros(self.n_groups, dtype=int)
-        for node in order:                       # setup only: one pass over the nodes
-            g = self.node_group[node]
-            self.node_local[node] = self.group_unknowns[g]
-            self.group_unknowns[g] += size[node]
+        self.node_local[order] = before - before[first][self.node_group[order]]
+        self.group_unknowns = np.bincount(self.node_group, weights=size, minlength=self.n_groups).astype(int)
 
     def _assign_rows(self):
         """Local rows of exact terms without photos; global rows for those with photos."""
@@ -416,9 +425,7 @@ class Layout:
         """Slot of ``photo`` among the photos of ``group`` (arrays)."""
         key = group * (self.n_photos + 1) + photo
         pos = np.searchsorted(self.slot_keys, key)
-        if np.any(pos >= len(self.slot_keys)) or np.any(self.slot_keys[np.minimum(pos, len(self.slot_keys) - 1)] != key):
-            raise AssertionError("photo not coupled to group")  # never: slots come from the same terms
-        return pos - self.slot_start[group]
+        return pos - self.slot_start[group]          # the slots were made from the same terms
 
     def _order_classes(self):
         """Groups of equal (size, slots) are stored contiguously and eliminated together."""
@@ -530,7 +537,7 @@ def _mv(M, v):
 
 
 def _evaluate(term, parameters, residual=None):
-    """(F, J, observation names) of a term at the parameters and observations l_obs + v."""
+    """(F (N, r), [J of each Unknown (N, r, size)], [J of each observed block]) at l_obs + v."""
     spec = conditions.spec(term.name)
     args, obs_names, unknown_names = [], [], []
     offset = 0

@@ -28,9 +28,18 @@ control_point     observed coordinates (full or partial) with sigmas, or exact
 ================  ===========================================================
 
 Ids in a control item may name object points or photos (a photo id stands
-for its camera station).  :meth:`Bundle.adjust` runs the engine
-(photolib.adjustment) with the datum fixed by inner constraints (default) or
-by minimal constraints (photolib.datum), and returns a :class:`BundleResult`.
+for its camera station).  Where a condition has reference points (points 1,
+2 of Eq. (33), (42), (44); 1, 2, 3 of Eq. (37); 1, 2 of Eq. (54)) the bundle
+puts the best-conditioned ones first: the same condition set, without the
+degeneracy of nearly collinear reference points.
+
+:meth:`Bundle.adjust` fills missing approximations along the paper's path
+(:func:`initial_values`), runs the engine (photolib.adjustment) with the
+datum fixed by inner constraints (default) or by minimal constraints
+(photolib.datum), and returns a :class:`BundleResult`: estimates by id,
+covariances (:meth:`BundleResult.covariance`, ``joint_covariance``,
+``distance``, ``shape_radius``), statistics (photolib.statistics), the
+datum analysis, the iteration history and a readable ``summary()``.
 """
 from dataclasses import dataclass, field
 import math
@@ -100,14 +109,17 @@ class _Record:
 class Bundle:
     """A bundle of photos, object points, photo coordinates and control (see the module docstring).
 
-    Examples
-    --------
-    >>> b = Bundle()                                        # doctest: +SKIP
-    >>> b.add_photo("P1", focal_length=0.035, exterior=(0, 0, 0, 0, 0, 2))
-    >>> b.add_photo_coordinates("P1", "p7", (0.001, -0.002), sigma=5e-6)
-    >>> b.add_control(ControlItem("distance", ("p7", "p8"), value=1.2, sigma=0.001))
-    >>> result = b.adjust()                                 # inner constraints
-    >>> print(result.summary())
+    Example::
+
+        b = Bundle()
+        b.add_photo("P1", focal_length=0.035, principal_point=(0, 0))   # exterior: optional
+        ...
+        b.add_photo_coordinates("P1", "p7", (0.001, -0.002), sigma=5e-6)
+        b.add_control(ControlItem("distance", ("p7", "p8"), value=1.2, sigma=0.001))
+        b.add_control(ControlItem("horizontal_plane", ("p1", "p2", "p3", "p4")))
+        result = b.adjust()                       # initial values if missing; inner constraints
+        print(result.summary())
+        result.points["p7"], result.covariance("p7"), result.statistics.flagged()
     """
 
     def __init__(self):
@@ -135,6 +147,20 @@ class Bundle:
             raise BundleError(f"point {point_id!r} added twice")
         if sigma is not None and approximate is None:
             raise BundleError(f"point {point_id!r}: a standard deviation needs approximate coordinates")
+        self.points[point_id] = {"approximate": _vector(approximate, 3, f"point {point_id!r}"),
+                                 "sigma": _sigma(sigma, 3, f"point {point_id!r}")}
+
+    def set_exterior(self, photo_id, exterior, sigma=None):
+        """Give (or replace) a photo's approximate exterior orientation, weighted if ``sigma``."""
+        if photo_id not in self.photos:
+            raise BundleError(f"unknown photo {photo_id!r}: add_photo first")
+        self.photos[photo_id]["exterior"] = _vector(exterior, 6, f"photo {photo_id!r}")
+        self.photos[photo_id]["sigma"] = _sigma(sigma, 6, f"photo {photo_id!r}")
+
+    def set_point(self, point_id, approximate, sigma=None):
+        """Give (or replace) a point's approximate coordinates, weighted if ``sigma``."""
+        if point_id not in self.points:
+            raise BundleError(f"unknown point {point_id!r}")
         self.points[point_id] = {"approximate": _vector(approximate, 3, f"point {point_id!r}"),
                                  "sigma": _sigma(sigma, 3, f"point {point_id!r}")}
 
@@ -510,8 +536,8 @@ def initial_values(bundle, pair=None, up=(0.0, 1.0, 0.0)):
     """
     from . import orientation
     from .generated.datum import exterior_orientation_similarity
-    photo_ids, point_ids, xy, _ = bundle.observation_arrays()
-    sigma = float(np.median(bundle.observation_arrays()[3])) if len(xy) else None
+    photo_ids, point_ids, xy, sigmas = bundle.observation_arrays()
+    sigma = float(np.median(sigmas)) if len(xy) else None
     coords = {p: {} for p in bundle.photos}
     for k, j, c in zip(photo_ids, point_ids, xy):
         coords[k][j] = c
@@ -868,6 +894,36 @@ class BundleResult:
             grads.append(g if key in self.points else np.hstack([np.zeros((1, 3)), g]))
         g = np.hstack(grads)
         return value, float(math.sqrt((g @ Q @ g.T)[0, 0]))
+
+    def shape_radius(self, name):
+        """Radius of a sphere or circle item and its a priori standard deviation.
+
+        Sphere: r^2 = a^2 + b^2 + c^2 + d (Eq. (50)); the gradient comes from
+        the generated ``sphere_radius`` (dr = -dF / (dF/dr)).  Circle: R.
+        """
+        from .generated.shapes import circle_radius, sphere_radius
+        params = self.shapes[name]
+        kind = self.shape_kinds[name]
+        Q = self.covariance(name)
+        if kind == "sphere":
+            r = math.sqrt(params[:3] @ params[:3] + params[3])
+            _, J = sphere_radius(params, r)
+            g = -J["sphere"].reshape(4) / J["radius"].reshape(1)
+        else:
+            r = float(params[3])
+            _, J = circle_radius(params, r)
+            g = J["circle"].reshape(4)
+        return r, float(math.sqrt(g @ Q @ g))
+
+    def control_residuals(self):
+        """{item name: residuals (k,)} of the observed relative control and control points."""
+        out = {}
+        for o in self.statistics.observations:
+            if o.kind == PHOTO_COORDINATES:
+                continue
+            for label, v in zip(o.labels, o.residuals):
+                out[label] = np.concatenate([out[label], v]) if label in out else v.copy()
+        return out
 
     # -- report -----------------------------------------------------------------
 

@@ -191,7 +191,7 @@ def _whitener(A, q):
     return (V[:, keep] / np.sqrt(w[keep])).T
 
 
-def rank_analysis(A, B, q, column_scale, n_main=7, rtol=1e-8, reference=1.0, min_singular=0.0):
+def rank_analysis(A, B, q, column_scale, n_main=7, rtol=1e-8, reference=1.0, min_singular=0.0, rank=None):
     """Rank, singular values (n_main,), null space (n_main, k, scaled) and whitened Jacobian of conditions.
 
     The shape-parameter columns (after the first n_main) are projected out;
@@ -199,6 +199,8 @@ def rank_analysis(A, B, q, column_scale, n_main=7, rtol=1e-8, reference=1.0, min
     counts when its singular value exceeds ``rtol`` of the largest (or of
     ``reference``) and ``min_singular`` (with variances q in their true
     units, 1 / singular value is the direction's standard deviation).
+    A given ``rank`` overrides the count (the null space is then the
+    n_main - rank weakest directions).
     """
     W = _whitener(A, q)
     J = W @ B
@@ -213,7 +215,8 @@ def rank_analysis(A, B, q, column_scale, n_main=7, rtol=1e-8, reference=1.0, min
     _, sv, Vt = np.linalg.svd(Jm, full_matrices=True)
     singular = np.zeros(n_main)
     singular[:len(sv)] = sv
-    rank = int(np.sum(singular > max(rtol * max(singular.max(), reference), min_singular)))
+    if rank is None:
+        rank = int(np.sum(singular > max(rtol * max(singular.max(), reference), min_singular)))
     null = Vt[rank:].T                              # scaled coordinates, orthonormal
     return rank, singular, null, Jm
 

@@ -107,8 +107,6 @@ def plot_w_tests(statistics, fig=None, mark=None):
     index = np.arange(len(w))
     ax.scatter(index, w, s=5, color=KIND_COLOURS["photo coordinates"], label="photo coordinates")
     critical = statistics.critical_w
-    for a in (ax, bx):
-        a.axvline if a is bx else None
     ax.axhline(critical, color="tab:red", lw=1, ls="--", label=f"critical value {critical:.2f} "
                f"(alpha0 = {statistics.alpha0})")
     if mark is not None and (labels == mark).any():

@@ -323,7 +323,8 @@ class Term:
                 args.append(vals if size > 1 else vals[0])
             else:
                 args.append(np.asarray(src, dtype=float))
-        F, J = conditions.evaluate(self.name, *args)
+        with np.errstate(all="ignore"):       # degenerate geometry gives non-finite values, checked by the caller
+            F, J = conditions.evaluate(self.name, *args)
         if F.ndim == 1:
             F, J = F[None], {k: v[None] for k, v in J.items()}
         if self.rows is not None:

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from photolib import datum
-from photolib.adjustment import InputError
+from photolib.adjustment import Layout
 from photolib.bundle import Bundle, BundleError, fit_circle, fit_sphere
 from photolib.control import ControlError, ControlItem
 from photolib.mission import simulate_mission
@@ -97,7 +97,7 @@ def _bundle_with(m, items):
 
 def test_constraint_rows_follow_the_paper_counts():
     m = simulate_mission(14, n_photos=4, n_points=10)
-    base = _bundle_with(m, []).adjust(statistics=False, datum=None if False else "inner")
+    base = _bundle_with(m, []).adjust(statistics=False)
     ids = [q for q in m.point_ids if q.startswith("t")][:6]
     cases = {
         ControlItem("vertical_plane", ids[:5]): 3,                 # Eq. (33): n - 2
@@ -114,9 +114,7 @@ def test_constraint_rows_follow_the_paper_counts():
     for item, rows in cases.items():
         b = _bundle_with(m, [item])
         params, terms, _ = b.build()
-        exact_rows = sum(t.n * (len(t.rows) if t.rows else (2 if t.name == "general_line" else
-                                                            __import__("photolib").conditions.spec(t.name)["rows"]))
-                         for t in terms if t.exact)
+        exact_rows = sum(t.n * Layout.rows_of(t) for t in terms if t.exact)
         assert exact_rows == rows, item.kind
         assert params.n_unknowns == base.n_unknowns + (4 if item.kind in ("sphere", "circle") else 0)
 
@@ -256,3 +254,20 @@ def test_singular_datum_is_named():
     m = simulate_mission(18, n_photos=3, n_points=10)
     with pytest.raises(datum.DatumError, match="translation along X.*rotation about Z|rotation about Z"):
         _bundle_with(m, []).adjust(datum=None)
+
+
+def test_weighted_approximations_fix_the_datum_and_radius_sigma():
+    m = simulate_mission(19, n_photos=4, n_points=12)
+    b = Bundle.from_mission(m, approximations="truth")
+    for q in (m.point_ids[0], m.point_ids[3], m.point_ids[-1]):       # not on one line
+        b.set_point(q, m.object_points[q], sigma=0.01)
+    r = b.adjust(datum=None)
+    assert r.datum.defect == 0 and r.datum_rows == 0
+    approx = {o.kind: o for o in r.statistics.observations}["approximate point"]
+    assert approx.residuals.shape == (3, 3)
+    value, sigma = r.shape_radius("boulder r=0.4 m")
+    a, b_, c, d = r.shapes["boulder r=0.4 m"]
+    assert abs(value - np.sqrt(a * a + b_ * b_ + c * c + d)) < 1e-12 and 0 < sigma < 0.002
+    assert "gnomon length" in r.control_residuals()
+    r_circle, s_circle = r.shape_radius("crater rim")
+    assert abs(r_circle - r.shapes["crater rim"][3]) < 1e-15 and s_circle > 0

@@ -17,14 +17,19 @@ CASES = [
 ]
 
 
-def _similarity_rms(x, X):
-    """rms of X - (s R x + t) after the best similarity (Umeyama): the error of the shape."""
+def _similarity(x, X):
+    """The best similarity X ~ s R x + t (Umeyama) as a function of coordinates (..., 3)."""
     mx, mX = x.mean(axis=0), X.mean(axis=0)
     U, S, Vt = np.linalg.svd((X - mX).T @ (x - mx))
     D = np.diag([1, 1, np.sign(np.linalg.det(U @ Vt))])
     s = np.trace(np.diag(S) @ D) / np.sum((x - mx) ** 2)
-    fitted = s * (x - mx) @ (U @ D @ Vt).T + mX
-    return float(np.sqrt(np.mean(np.sum((fitted - X) ** 2, axis=1))))
+    R = U @ D @ Vt
+    return lambda y: s * (np.asarray(y) - mx) @ R.T + mX
+
+
+def _similarity_rms(x, X):
+    """rms of X - (s R x + t) after the best similarity: the error of the shape."""
+    return float(np.sqrt(np.mean(np.sum((_similarity(x, X)(x) - X) ** 2, axis=1))))
 
 
 def _errors(result, mission):
@@ -102,15 +107,21 @@ def run(figures_dir):
 
     fig, ax = plt.subplots(figsize=(9, 4.5))
     plot_datum_table(analyses, ax)
+    fig.tight_layout()
     save_figure(fig, "simultaneous_datum", figures_dir, size=(9, 4.5))
-    fig, ax = plt.subplots(figsize=(9, 5))
-    plot_redundancy_numbers(full.statistics, ax)
-    save_figure(fig, "simultaneous_redundancy_numbers", figures_dir, size=(9, 5))
-    fig, ax = plt.subplots(figsize=(9, 5))
-    plot_w_tests(blunder.statistics, ax, mark=planted)
-    save_figure(fig, "simultaneous_data_snooping", figures_dir, size=(9, 5))
+    fig = plt.figure(figsize=(10, 5))
+    plot_redundancy_numbers(full.statistics, fig)
+    fig.tight_layout()
+    save_figure(fig, "simultaneous_redundancy_numbers", figures_dir, size=(10, 5))
+    fig = plt.figure(figsize=(10, 5))
+    plot_w_tests(blunder.statistics, fig, mark=planted)
+    fig.tight_layout()
+    save_figure(fig, "simultaneous_data_snooping", figures_dir, size=(10, 5))
     fig, ax = plt.subplots(figsize=(8, 7))
-    plot_plan(full, ax, truth=mission.object_points)
+    P = np.array([full.points[q] for q in mission.point_ids])
+    to_result = _similarity(mission.points_array(), P)         # the truth in the datum of the result
+    plot_plan(full, ax, truth={q: to_result(x) for q, x in mission.object_points.items()})
+    fig.tight_layout()
     save_figure(fig, "simultaneous_plan", figures_dir, size=(8, 7))
     plt.close("all")
     return rows
