@@ -22,21 +22,26 @@ Jacobians; model coordinates are the observations (Gauss-Helmert, see
 Undetermined parameters.  Before solving, the rank of the conditions'
 Jacobian with respect to the seven parameters is measured at the initial
 values (after adjusting the observations alone to satisfy the conditions
-there).  When the model sigma is known, a direction whose a priori
-standard deviation exceeds ``MAX_STD`` = 0.1 (rad; relative scale;
-translations in units of the control's size) counts as undetermined too:
-two vertical planes parallel within the noise do not level the model.  When it is k short of 7, k parameters are HELD at their default
-values, ``DEFAULTS`` (s = 1, omega = phi = kappa = 0, Cx = Cy = Cz = 0),
-and the others are solved given them.  The held set is the first, in the
-order of ``PRIORITY`` (s, Cx, Cy, Cz, kappa, phi, omega) and preferring
-parameters the initial values already put at their default, that (a) makes
-the remaining parameters determinable and (b) fits the data as well as the
-unconstrained (minimum-norm) solution: holding a parameter must not change
-the fit, only pick one of the equally good solutions.  The result marks
-each parameter 'determined' (fixed by the data alone), 'held' (at its
-default, not determined) or 'conditional' (solved, but its value depends on
-the held ones); ``result.determinability`` describes the free directions in
-words (photolib.determinability).
+there), in the tangent parametrisation of photolib.determinability.  When
+it is k short of 7, k parameters are HELD at their default values,
+``DEFAULTS`` (s = 1, omega = phi = kappa = 0, Cx = Cy = Cz = 0), and the
+others are solved given them.  The held set is the first, in the order of
+``PRIORITY`` (s, Cx, Cy, Cz, kappa, phi, omega) and preferring parameters
+the initial values already put at their default, that (a) makes the
+remaining parameters determinable and (b) fits the data as well as the
+free problem: holding a parameter must not change the fit, only pick one
+of the equally good solutions.  The result marks each parameter
+'determined' (fixed by the data alone, tested at two points of the
+solution set), 'held' (at its default, not determined) or 'conditional'
+(solved, but its value depends on the held ones); ``result.determinability``
+describes the free directions in words.
+
+With a known model sigma, a direction that is determined but known worse
+than ``MAX_STD`` = 0.1 (rad; relative scale; translations in units of the
+control's size) is treated as undetermined too when holding it fits as well
+(v^T P v larger by at most 25): two vertical planes parallel within the
+noise do not level the model.  Otherwise it is solved and a note says it is
+weakly determined.
 
 Initial values come from the paper's closed forms: the vertical from
 vertical lines, horizontal planes or angles, or from two non-parallel
@@ -445,30 +450,36 @@ def _solve(problem, x0, v, up, notes, at=None):
     """
     at = x0 if at is None else at
     rank, null, _ = _euler_null_space(problem, at, v, centred=True, statistical=False)
-    if rank == 7:
-        reference, held = problem.solve(x0), ()
-    else:
-        found = _solve_held(problem, x0, 7 - rank, null, up)
-        if found is None:
-            notes.append("no held set fitted as well as the free problem: the undetermined directions keep their "
-                         "initial values (minimum-norm corrections)")
-            try:
-                return problem.solve(x0, nullity=7 - rank), (), rank, False
-            except AdjustmentError as exc:
-                raise AdjustmentError(f"{problem.context}: {7 - rank} direction(s) are not determined and no "
-                                      f"choice of held parameters fits the data ({exc})") from None
-        reference, held = found
-    if problem.obs.sigma is None:
-        return reference, held, rank, False
-    weak_rank, weak_null, _ = _euler_null_space(problem, at, v, centred=True, statistical=True)
-    if weak_rank == rank:
-        return reference, held, rank, True
-    found = _solve_held(problem, x0, 7 - weak_rank, weak_null, up, reference_vpv=reference.vpv)
-    if found is not None:
-        return found[0], found[1], weak_rank, True
-    notes.append(f"{rank - weak_rank} direction(s) are only weakly determined (standard deviation above "
-                 f"{MAX_STD}) and holding them would not fit the data: they were solved; see the standard deviations")
-    return reference, held, rank, False
+    reference, held = None, ()
+    try:
+        if rank == 7:
+            reference = problem.solve(x0)
+        else:
+            found = _solve_held(problem, x0, 7 - rank, null, up)
+            reference, held = found if found is not None else (None, ())
+    except AdjustmentError:
+        reference = None
+    if problem.obs.sigma is not None:
+        weak_rank, weak_null, _ = _euler_null_space(problem, at, v, centred=True, statistical=True)
+        if weak_rank < rank:
+            found = _solve_held(problem, x0, 7 - weak_rank, weak_null, up,
+                                reference_vpv=None if reference is None else reference.vpv)
+            if found is not None:
+                return found[0], found[1], weak_rank, True
+            if reference is not None:
+                notes.append(f"{rank - weak_rank} direction(s) are only weakly determined (standard deviation "
+                             f"above {MAX_STD}) and holding them would not fit the data: they were solved; see the "
+                             "standard deviations")
+                return reference, held, rank, False
+    if reference is not None:
+        return reference, held, rank, problem.obs.sigma is not None
+    notes.append("no held set fitted as well as the free problem: the undetermined directions keep their "
+                 "initial values (minimum-norm corrections)")
+    try:
+        return problem.solve(x0, nullity=7 - rank), (), rank, False
+    except AdjustmentError as exc:
+        raise AdjustmentError(f"{problem.context}: {7 - rank} direction(s) are not determined and no "
+                              f"choice of held parameters fits the data ({exc})") from None
 
 
 def _dependent_rows_note(problem, x0):

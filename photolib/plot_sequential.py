@@ -67,15 +67,23 @@ def singular_values_plot(rows, ax=None, floor=1e-17, rtol=1e-8):
 
 
 def redundancy_curves(cases, n_points, seed=0):
-    """{case: [(n, conditions, unknowns, redundancy), ...]} running each sequential case with n points per item."""
+    """{case: [(points per item, conditions, unknowns, redundancy), ...]} running each sequential case.
+
+    ``n_points`` are the requested points per item (photolib.simulate.case_scene);
+    an item never has fewer than its minimum, so repeated counts are dropped.
+    """
     from .sequential import solve_case
     from .simulate import case_scene
     out = {}
     for case in cases:
         rows = []
         for n in n_points:
-            result = solve_case(case, case_scene(case, seed, n_points=n))
-            rows.append((n, result.conditions, len(result.parameters) + sum(
+            model = case_scene(case, seed, n_points=n)
+            result = solve_case(case, model)
+            used = len(model.items[0].points)          # at least the item's minimum
+            if rows and rows[-1][0] == used:
+                continue
+            rows.append((used, result.conditions, len(result.parameters) + sum(
                 len(v) for v in result.shape_parameters.values()), result.redundancy))
         out[case] = rows
     return out

@@ -128,14 +128,26 @@ def _unit(v):
     return v / np.linalg.norm(v)
 
 
-def _lander(points, control, features):
+def _extra_fractions(line_points):
+    """Fractions in (0, 1) of the points a line gets beyond its first three."""
+    n = max(int(line_points) - 3, 0)
+    return tuple(float(t) for t in np.linspace(0.1, 0.9, n + 2)[1:-1]) if n else ()
+
+
+def _lander(points, control, features, line_points=3):
     deck = {"D1": (0, 0, 0), "D2": (2, 0, 0), "D3": (2, 2, 0), "D4": (0, 2, 0),
             "D5": (1, 0, 0), "D6": (1, 1, 0), "D7": (0, 1, 0), "D8": (1, 2, 0)}
     points.update({k: np.array(v, float) for k, v in deck.items()})
+    edges = {"deck_edge_x": ("D1", "D2", "D5"), "deck_edge_y": ("D1", "D4", "D7"), "deck_edge_back": ("D4", "D3", "D8")}
+    for name, ids in edges.items():           # more points between the ends when line_points > 3
+        a, b = points[ids[0]], points[ids[1]]
+        extra = []
+        for j, t in enumerate(_extra_fractions(line_points), start=1):
+            pid = f"{name}_{j}"
+            points[pid] = a + t * (b - a)
+            extra.append(pid)
+        control[name] = ControlItem("horizontal_line", ids + tuple(extra), name=name)
     control["deck"] = ControlItem("horizontal_plane", ("D1", "D2", "D3", "D4", "D6", "D8"), name="deck")
-    control["deck_edge_x"] = ControlItem("horizontal_line", ("D1", "D2", "D5"), name="deck_edge_x")
-    control["deck_edge_y"] = ControlItem("horizontal_line", ("D1", "D4", "D7"), name="deck_edge_y")
-    control["deck_edge_back"] = ControlItem("horizontal_line", ("D4", "D3", "D8"), name="deck_edge_back")
     control["deck_corner"] = ControlItem("horizontal_angle", ("D1", "D2", "D4"), value=math.pi / 2,
                                          name="deck_corner")
     control["deck_corner_along_Y"] = ControlItem("horizontal_angle", ("D1", "D4", "D2"), value=math.pi / 2,
@@ -146,8 +158,9 @@ def _lander(points, control, features):
     features["deck"] = {"normal": np.array([0.0, 0.0, 1.0])}
     # legs: vertical lines just outside the deck corners, down to the ground
     for k, (x, y) in enumerate(((-0.1, -0.1), (2.1, -0.1), (2.1, 2.1), (-0.1, 2.1)), start=1):
-        ids = tuple(f"L{k}{c}" for c in "abc")
-        for pid, z in zip(ids, (-0.15, -0.65, -1.15)):
+        heights = (-0.15, -0.65, -1.15) + tuple(-0.15 - t for t in _extra_fractions(line_points))
+        ids = tuple(f"L{k}{chr(ord('a') + j)}" for j in range(len(heights)))
+        for pid, z in zip(ids, heights):
             points[pid] = np.array([x, y, z])
         control[f"leg_{k}"] = ControlItem("vertical_line", ids, name=f"leg_{k}")
     # panels below the deck: front and back parallel to XZ, side parallel to YZ
@@ -183,7 +196,7 @@ def _angle_at(apex, p2, p3):
     return float(np.arccos(np.clip(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)), -1.0, 1.0)))
 
 
-def _rock_face(name, prefix, centre, azimuth, ground, points, control, features, n=6, rng=None):
+def _rock_face(name, prefix, centre, azimuth, ground, points, control, features, n=6):
     """A vertical face: points spread along its horizontal trace and in height."""
     t = np.array([math.cos(azimuth), math.sin(azimuth), 0.0])
     uv = [(-1.2, 0.2), (1.2, 0.3), (0.1, 1.5), (-0.7, 1.0), (0.8, 1.1), (0.0, 0.6), (-1.0, 1.4), (1.0, 0.7)][:n]
@@ -195,12 +208,16 @@ def _rock_face(name, prefix, centre, azimuth, ground, points, control, features,
     features[name] = {"normal": np.array([-t[1], t[0], 0.0]), "azimuth": azimuth}
 
 
-def surface_scene(seed=0):
-    """A seeded extraterrestrial surface scene in object space (Z up); see the module docstring."""
+def surface_scene(seed=0, line_points=3):
+    """A seeded extraterrestrial surface scene in object space (Z up); see the module docstring.
+
+    ``line_points`` is the number of points on the gnomon, each leg and each
+    deck edge (default 3; more points lie between the first ones).
+    """
     rng = np.random.default_rng(np.random.SeedSequence([1970, int(seed)]))
     ground = _ground(rng)
     points, control, features = {}, {}, {}
-    cameras = _lander(points, control, features)
+    cameras = _lander(points, control, features, line_points)
     # terrain points around the lander (not under it)
     xy = rng.uniform([-8.0, -10.0], [8.0, 6.0], size=(60, 2))
     xy = xy[(np.abs(xy[:, 0] - 1.0) > 2.0) | (np.abs(xy[:, 1] - 1.0) > 2.0)][:30]
@@ -209,8 +226,9 @@ def surface_scene(seed=0):
     # gnomon: a vertical rod of known length
     g = np.array([3.0, -3.0]) + rng.uniform(-0.5, 0.5, size=2)
     length = 0.5
-    ids = ("G1", "G2", "G3")
-    for pid, h in zip(ids, (0.0, 0.3 * length, length)):
+    heights = (0.0, 0.3 * length, length) + tuple(length * t for t in _extra_fractions(line_points))
+    ids = tuple(f"G{k}" for k in range(1, len(heights) + 1))      # base, low, top, then any further ones
+    for pid, h in zip(ids, heights):
         points[pid] = np.array([g[0], g[1], ground(*g) + h])
     control["gnomon"] = ControlItem("vertical_line", ids, name="gnomon")
     control["gnomon_length"] = ControlItem("distance", ("G1", "G3"), value=length, name="gnomon_length")
@@ -410,11 +428,11 @@ def case_scene(name, seed=0, noise_sigma=0.0, n_points=None):
     ``name`` is a key of :data:`CASES` (the names of the determinability
     table); ``n_points`` keeps the first n points of every item with a point
     list (at least the item's minimum), e.g. 3 for the unique case of a
-    vertical plane.
+    vertical plane; lines (gnomon, legs, deck edges) get that many points.
     """
     if name not in CASES:
         raise KeyError(f"unknown case {name!r}; known: {', '.join(CASES)}")
-    scene = surface_scene(seed)
+    scene = surface_scene(seed, line_points=max(3, int(n_points or 3)))
     items = [_truncate(item, n_points) for item in CASES[name][1](scene)]
     model = stereo_model(seed, noise_sigma, scene=scene, items=items)
     model.case = name

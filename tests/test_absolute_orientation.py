@@ -204,3 +204,17 @@ def test_every_case_runs_and_never_hides_an_undetermined_parameter():
         for p in undetermined:
             line = next(l for l in text.splitlines() if l.strip().startswith(f"{p} ="))
             assert "NOT determined" in line or "conditional" in line
+
+
+def test_high_noise_weak_directions_are_handled_honestly():
+    # three nearly collinear control points: the rotation about their line is known worse than MAX_STD
+    m = case_scene("three_full_control_points", seed=24, noise_sigma=0.01)
+    r = ao.absolute_orientation(m, m.items)
+    assert r.parameters["s"] > 0 and r.sigma0 < 3.0
+    assert r.held or any("weakly" in n for n in r.notes)
+    for p in r.determined:
+        assert abs(_error(r, m, p)) < 5 * r.std[p], p
+    # a well-conditioned full set stays fully determined at the same noise (C far from the model origin)
+    m = case_scene("base_and_angle_along_Y_apex_origin", seed=24, noise_sigma=0.01)
+    r = ao.absolute_orientation(m, m.items)
+    assert r.determined == list(P7) and not r.held
