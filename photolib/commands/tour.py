@@ -20,8 +20,8 @@ def add_arguments(parser):
 
 
 def _sections(only=None):
-    modules = [importlib.import_module(f"{tours.__name__}.{m.name}") for m in pkgutil.iter_modules(tours.__path__)]
-    modules = [m for m in modules if only is None or only in m.__name__]
+    names = [m.name for m in pkgutil.iter_modules(tours.__path__) if only is None or only in m.name]
+    modules = [importlib.import_module(f"{tours.__name__}.{name}") for name in names]
     return sorted(modules, key=lambda m: m.ORDER)
 
 
