@@ -3,8 +3,8 @@
 Plots (numpy and matplotlib only) that the chapters on the bundle without
 control, distances, planes and lines share, the best similarity between two
 point sets (to compare a free-network solution with the truth), and a small
-simulated network for scenes the surface mission does not hold (two walls,
-a line parallel to the YZ-plane, ...).
+simulated network for scenes the surface mission does not hold (a tiny
+two-photo bundle, a line parallel to the YZ-plane, ...).
 
 Every plot function draws on the axes given (or on new ones) and returns the
 axes; nothing here changes global matplotlib settings.  Figures are saved
@@ -19,9 +19,9 @@ from matplotlib.patches import Ellipse
 from .mission import FOCAL_LENGTH, FRAME, PRINCIPAL_POINT, SIGMA_PHOTO, look_at
 from .orientation import project, rotation_matrices
 
-__all__ = ["Similarity", "similarity_fit", "small_network", "plot_singular_values", "plot_datum_spectrum",
-           "plot_plan_ellipses", "plot_redundancy_groups", "plot_bordered_spy", "plot_precision_curves",
-           "FLOOR", "BookError"]
+__all__ = ["BookError", "FLOOR", "Similarity", "similarity_fit", "small_network", "plot_singular_values",
+           "plot_defect_bars", "plot_datum_spectrum", "plot_plan_ellipses", "plot_redundancy_groups",
+           "plot_bordered_spy", "plot_precision_curves"]
 
 FLOOR = 1e-18            # singular values below it (exact zeros) are drawn at it on log axes
 
@@ -41,7 +41,7 @@ def _axes(ax, size=(8.0, 5.0)):
 
 
 class Similarity(NamedTuple):
-    """X = s R x + t (Eq. (1) with an active R: the rows of x are turned by R)."""
+    """X = s R x + t of Eq. (1); :meth:`apply` takes points as the rows of an (n, 3) array."""
     scale: float
     rotation: np.ndarray
     translation: np.ndarray
@@ -139,6 +139,35 @@ def plot_singular_values(values, n_small, ax=None, title=None, floor=FLOOR):
     return ax
 
 
+def plot_defect_bars(names, series, ax=None, floor=FLOOR, xlabel="size (scaled)"):
+    """Horizontal log-scale bars: one group per transformation ``names``, one bar per series {legend: values}.
+
+    Values below ``floor`` (exact zeros) are drawn at it; the legend says so.
+    """
+    names = list(names)
+    ax = _axes(ax, (7.0, 0.45 * len(names) + 1.5))
+    height = 0.8 / max(len(series), 1)
+    y = np.arange(len(names))
+    floored = False
+    for k, (legend, values) in enumerate(series.items()):
+        values = np.abs(np.asarray(values, dtype=float))
+        if values.shape != (len(names),):
+            raise BookError(f"plot_defect_bars: series {legend!r} has {values.size} values for {len(names)} names")
+        floored = floored or bool(np.any(values < floor))
+        ax.barh(y + (k - (len(series) - 1) / 2) * height, np.maximum(values, floor), height=height, color=f"C{k}",
+                label=legend)
+    ax.set_xscale("log")
+    ax.set_xlim(left=floor / 3)
+    ax.set_yticks(y, names, fontsize=8)
+    ax.set_ylim(len(names) - 0.5, -0.5)
+    ax.set_xlabel(xlabel)
+    ax.grid(axis="x", alpha=0.3)
+    ax.legend(fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=1, frameon=False,
+              title=f"(values below {floor:.0e}, exact zeros, drawn at {floor:.0e})" if floored else None,
+              title_fontsize=7)
+    return ax
+
+
 def plot_datum_spectrum(cases, ax=None, floor=FLOOR):
     """The seven singular values of the scaled J G of each case, free (red) below its tolerance.
 
@@ -163,18 +192,19 @@ def plot_datum_spectrum(cases, ax=None, floor=FLOOR):
     ax.set_ylabel("singular values of J G (scaled rows)")
     ax.grid(axis="y", alpha=0.3)
     ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.0, 0.5), frameon=False)
-    ax.text(1.0, -0.02, f"exact zeros drawn at {floor:.0e}", transform=ax.transAxes, ha="right", va="top",
-            fontsize=7)
+    ax.text(1.02, 0.02, f"exact zeros drawn at {floor:.0e};\nthe tolerance follows the\nmisclosures of the conditions",
+            transform=ax.transAxes, ha="left", va="bottom", fontsize=7)
     return ax
 
 
 def plot_plan_ellipses(xy, covariances, exaggeration, ax=None, confidence=0.95, colour="tab:blue", label=None,
-                       marker_size=4):
+                       marker_size=4, zero_label="held (zero covariance)", zero_below=1e-8):
     """Plan-view points (M, 2) with the ``confidence`` ellipses of their (M, 2, 2) covariances.
 
     The ellipse half-axes are k sqrt(eigenvalue), k the 2-D chi-square
-    radius, enlarged ``exaggeration`` times.  A zero covariance (a held
-    point) draws no ellipse but a square marker.
+    radius, enlarged ``exaggeration`` times.  A covariance whose largest
+    standard deviation is below ``zero_below`` (a held point; units of xy)
+    draws no ellipse but a square marker, labelled ``zero_label``.
     """
     ax = _axes(ax, (7.0, 7.0))
     xy = np.asarray(xy, dtype=float).reshape(-1, 2)
@@ -184,7 +214,7 @@ def plot_plan_ellipses(xy, covariances, exaggeration, ax=None, confidence=0.95, 
     k = np.sqrt(-2.0 * np.log(1.0 - confidence))
     lam, vec = np.linalg.eigh(C)
     half = k * np.sqrt(np.maximum(lam, 0.0)) * exaggeration
-    held = half[:, 1] < 1e-6 * max(half[:, 1].max(), 1e-300)
+    held = np.sqrt(np.maximum(lam[:, 1], 0.0)) < zero_below
     for p, h, v, zero in zip(xy, half, vec, held):
         if zero:
             continue
@@ -192,8 +222,8 @@ def plot_plan_ellipses(xy, covariances, exaggeration, ax=None, confidence=0.95, 
         ax.add_patch(Ellipse(p, 2 * h[1], 2 * h[0], angle=angle, fill=False, color=colour, lw=0.9))
     ax.scatter(xy[~held, 0], xy[~held, 1], s=marker_size, color="black", zorder=3)
     if held.any():
-        ax.scatter(xy[held, 0], xy[held, 1], marker="s", s=40, facecolors="none", edgecolors="tab:red", lw=1.5,
-                   zorder=4, label="held (zero covariance)")
+        ax.scatter(xy[held, 0], xy[held, 1], marker="s", s=90, facecolors="none", edgecolors="tab:red", lw=1.5,
+                   zorder=4, label=zero_label)
     if label:
         ax.plot([], [], color=colour, lw=0.9, label=label)
     ax.set_aspect("equal")
@@ -246,8 +276,8 @@ def plot_bordered_spy(matrix, blocks, ax=None, title=None, marker_size=2.0):
         ax.axhline(e, color="tab:red", lw=0.8)
         ax.axvline(e, color="tab:red", lw=0.8)
     centres = 0.5 * (edges[:-1] + edges[1:])
-    ax.set_xticks(centres, [label for label, _ in blocks], fontsize=8)
-    ax.set_yticks(centres, [label for label, _ in blocks], fontsize=8, rotation=90, va="center")
+    ax.set_xticks(centres, [label for label, _ in blocks], fontsize=8, rotation=30, ha="right")
+    ax.set_yticks(centres, [label for label, _ in blocks], fontsize=8)
     ax.tick_params(top=False, labeltop=False, bottom=True, labelbottom=True)
     if title:
         ax.set_title(title, fontsize=10)
