@@ -10,7 +10,9 @@ two boulders (spheres, one of known radius), a crater rim (circle), markers
 distance), plus here a camera-point distance) from 10 photos
 x 500 points up to 100 photos x 20,000 points.  Approximations: the truth
 perturbed by 1 mrad and 1 cm (the initial-value path is not timed here);
-datum: inner constraints.
+datum: inner constraints.  From such a start Bundle.adjust first runs its
+approach (the network without its shapes, then the shapes fitted anew:
+photolib.bundle.approach_start); its iterations are counted and timed too.
 
 Each case runs in its own process so that the peak memory (maximum
 resident set size) is its own.  OpenBLAS is limited to one thread: the
@@ -60,7 +62,9 @@ def run_case(n_photos, n_points, seed=0, statistics=False):
     out = {"photos": n_photos, "points": len(mission.point_ids), "image_points": mission.n_observations,
            "control": len(bundle.control), "kinds": len({c.kind for c in bundle.control}),
            "unknowns": result.n_unknowns, "constraints": result.n_constraints, "redundancy": result.redundancy,
-           "iterations": result.iterations, "total_s": total, "per_iteration_s": total / result.iterations,
+           "iterations": result.iterations, "approach_iterations": result.approach.get("iterations", 0),
+           "total_s": total,
+           "per_iteration_s": total / (result.iterations + result.approach.get("iterations", 0)),
            "simulate_s": simulated, "sigma0": result.sigma0, "defect": result.datum.defect,
            "max_misclosure": result.max_misclosure}
     if statistics:
@@ -73,14 +77,15 @@ def run_case(n_photos, n_points, seed=0, statistics=False):
 
 
 def format_table(rows, statistics=False):
-    header = ["photos", "points", "image pts", "control", "unknowns", "iter", "s/iter", "total s",
+    header = ["photos", "points", "image pts", "control", "unknowns", "iter (+approach)", "s/iter", "total s",
               "s/iter per 1k pts", "peak MB", "sigma0", "misclosure"]
     if statistics:
         header += ["stats s"]
     lines = [header]
     for r in rows:
         line = [str(r["photos"]), str(r["points"]), str(r["image_points"]), f"{r['control']} ({r['kinds']} kinds)",
-                str(r["unknowns"]), str(r["iterations"]), f"{r['per_iteration_s']:.3f}", f"{r['total_s']:.2f}",
+                str(r["unknowns"]), f"{r['iterations']} (+{r.get('approach_iterations', 0)})",
+                f"{r['per_iteration_s']:.3f}", f"{r['total_s']:.2f}",
                 f"{1000 * r['per_iteration_s'] / r['points']:.4f}", f"{r['peak_rss_mb']:.0f}", f"{r['sigma0']:.3f}",
                 f"{r['max_misclosure']:.1e}"]
         if statistics:

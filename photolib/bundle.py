@@ -34,76 +34,31 @@ puts the best-conditioned ones first: the same condition set, without the
 degeneracy of nearly collinear reference points.
 
 :meth:`Bundle.adjust` fills missing approximations along the paper's path
-(:func:`initial_values`), runs the engine (photolib.adjustment) with the
-datum fixed by inner constraints (default) or by minimal constraints
-(photolib.datum), and returns a :class:`BundleResult`: estimates by id,
-covariances (:meth:`BundleResult.covariance`, ``joint_covariance``,
-``distance``, ``shape_radius``), statistics (photolib.statistics), the
-datum analysis, the iteration history and a readable ``summary()``.
+(:func:`initial_values`, photolib.initial_values), from a rough start first
+runs the approach (:func:`approach_start`: the network without its shapes,
+then the shapes fitted anew), runs the engine (photolib.adjustment) with
+the datum fixed by inner constraints (default) or by minimal constraints
+(photolib.datum), and returns a :class:`BundleResult`
+(photolib.bundle_result): estimates by id, covariances
+(:meth:`BundleResult.covariance`, ``joint_covariance``, ``distance``,
+``shape_radius``), statistics (photolib.statistics), the datum analysis,
+the iteration history and a readable ``summary()``.  The control items
+become condition terms in photolib.bundle_terms.
 """
-from dataclasses import dataclass, field
-import math
-
 import numpy as np
 
 from . import adjustment as adj
 from . import conditions
 from . import datum as datum_module
-from . import statistics as stats_module
+from .bundle_result import BundleResult
+from .bundle_terms import (CONSTRAINT_KINDS, PHOTO_COORDINATES, BundleError, _batch,  # noqa: F401
+                           _control_point_records, _Label, _n_observed, _Record, _sigma, _vector,
+                           fit_circle, fit_sphere)
 from .control import ControlError, ControlItem
+from .initial_values import initial_values
 
-__all__ = ["BundleError", "Bundle", "BundleResult", "fit_sphere", "fit_circle"]
-
-CONSTRAINT_KINDS = ("vertical_plane", "horizontal_plane", "plane", "vertical_line", "horizontal_line", "line")
-PHOTO_COORDINATES = "photo coordinates"
-
-
-class BundleError(adj.InputError):
-    """Bad bundle input; the message names the photo, point or item."""
-
-
-# ----------------------------------------------------------------------------
-# algebraic fits for the initial values of shape parameters
-
-
-def fit_sphere(points, label="sphere"):
-    """(a, b, c, d) of Eq. (50) by linear least squares: X^2+Y^2+Z^2 = 2aX + 2bY + 2cZ + d."""
-    P = np.asarray(points, dtype=float)
-    A = np.column_stack([2 * P, np.ones(len(P))])
-    s = np.linalg.svd(P - P.mean(axis=0), compute_uv=False) if len(P) >= 3 else np.zeros(3)
-    if len(P) < 4 or s[2] < 1e-9 * s[0]:
-        raise ControlError(f"{label}: the points lie on a plane (or are too few): they define no sphere")
-    x, *_ = np.linalg.lstsq(A, np.sum(P ** 2, axis=1), rcond=None)
-    return x
-
-
-def fit_circle(points, label="circle"):
-    """(X0, Y0, Z0, R) of Eq. (53): plane by SVD, then the algebraic circle fit in that plane."""
-    P = np.asarray(points, dtype=float)
-    centre = P.mean(axis=0)
-    _, s, vt = np.linalg.svd(P - centre)
-    if len(P) < 3 or s[1] < 1e-9 * s[0]:
-        raise ControlError(f"{label}: the points lie on a line (or are too few): they define no circle")
-    uv = (P - centre) @ vt[:2].T
-    A = np.column_stack([2 * uv, np.ones(len(P))])
-    (u0, v0, e), *_ = np.linalg.lstsq(A, np.sum(uv ** 2, axis=1), rcond=None)
-    return np.r_[centre + u0 * vt[0] + v0 * vt[1], math.sqrt(max(e + u0 ** 2 + v0 ** 2, 0.0))]
-
-
-# ----------------------------------------------------------------------------
-# the bundle
-
-
-@dataclass
-class _Record:
-    """One condition instance before batching: generated function, unknown refs, observation."""
-    name: str
-    refs: tuple                   # ("photo"|"station"|"point"|"shape", index) per unknown block
-    value: object = None          # observed value(s) or None
-    sigma: object = None          # None: exact (a constraint)
-    rows: tuple = None
-    label: str = ""
-    kind: str = ""
+__all__ = ["BundleError", "Bundle", "BundleResult", "fit_sphere", "fit_circle", "initial_values",
+           "needs_approach", "approach_start"]
 
 
 class Bundle:
@@ -251,10 +206,10 @@ class Bundle:
         k = np.array([photo_index[p] for p in obs_photo], dtype=int)
         j = np.array([point_index[p] for p in obs_point], dtype=int)
         self._check_coverage(k, j, photo_index, point_index)
-        shape_ids, shape_kinds, shapes = [], [], []
+        shape_ids, shape_kinds, shapes, shape_refs = [], [], [], []
         records = []
         for item in self.control:
-            records += self._control_records(item, resolve, shape_ids, shape_kinds, shapes)
+            records += self._control_records(item, resolve, shape_ids, shape_kinds, shapes, shape_refs)
         for pid, p in self.points.items():
             if p["sigma"] is not None:
                 records.append(_Record("point_coordinates", (("point", point_index[pid]),), p["approximate"],
@@ -275,7 +230,7 @@ class Bundle:
                                                  adj.Observed(xy, sig), adj.Fixed(interiors[k])],
                                 labels, PHOTO_COORDINATES)
         terms = [collinearity] + _batch(records)
-        return params, terms, {"photo_index": k, "point_index": j}
+        return params, terms, {"photo_index": k, "point_index": j, "shape_refs": shape_refs}
 
     def _check_coverage(self, k, j, photo_index, point_index):
         pairs = np.unique(np.column_stack([j, k]), axis=0)
@@ -302,7 +257,7 @@ class Bundle:
             item = next(rec.label for rec in records if ("point", n) in rec.refs)
             raise BundleError(f"point {names[n]!r} of {item!r} is never observed on a photo")
 
-    def _control_records(self, item, resolve, shape_ids, shape_kinds, shapes):
+    def _control_records(self, item, resolve, shape_ids, shape_kinds, shapes, shape_refs):
         ids = [resolve(item, p) for p in item.points]
         label, kind = item.name, item.kind
         out = []
@@ -345,6 +300,7 @@ class Bundle:
             shapes.append(fit_sphere(approx, item.label) if kind == "sphere" else fit_circle(approx, item.label))
             shape_ids.append(item.name)
             shape_kinds.append(kind)
+            shape_refs.append(tuple(ids))
             shape = ("shape", s)
             if kind == "sphere":
                 pattern("sphere", [shape])
@@ -461,11 +417,10 @@ class Bundle:
         """Datum analysis (photolib.datum.DatumAnalysis) at the current approximations."""
         params, terms, _ = self.build()
         layout = adj.Layout(params, terms)
-        residuals = [None if t.exact else np.zeros((t.n, _n_observed(t))) for t in layout.terms]
-        return datum_module.analyse(adj.linearize(params, layout, residuals))
+        return datum_module.analyse(adj.linearize(params, layout, adj.zero_residuals(layout.terms)))
 
     def adjust(self, datum="inner", max_iterations=30, tolerance=1e-10, dense=False, statistics=True,
-               alpha=0.05, alpha0=0.001, beta0=0.80):
+               alpha=0.05, alpha0=0.001, beta0=0.80, progress=None, approach="auto"):
         """Adjust the bundle; returns a :class:`BundleResult`.
 
         ``datum``: "inner" (inner constraints on all points, default),
@@ -475,17 +430,28 @@ class Bundle:
         ``dense``: solve the whole bordered system at once (reference).
         ``statistics``: compute the redundancy numbers and data snooping
         (set False for very large networks; computed later on request).
+        ``progress``: called with each iteration's history entry (a dict
+        with iteration, max_correction, sigma0, redundancy, datum_rows, ...).
+        ``approach``: "auto" runs :func:`approach` first when the start is
+        rough (the datum analysis at the approximations is not decisive) and
+        the bundle has shapes or the datum is fixed by minimal constraints;
+        True always, False never.  ``result.approach`` reports it.
         """
         if self._needs_initial_values():
             self.initial_values()
         strategy, holds = self.datum_strategy(datum)
         params, terms, info = self.build(holds)
+        report = {"ran": False, "reason": "approach=False" if approach is False else "the start is not rough, "
+                  "or nothing depends on it (no shapes, no minimal constraints)"}
+        if approach is True or (approach == "auto" and needs_approach(params, terms, strategy)):
+            params, report = approach_start(params, terms, info, dense=dense)
         iteration = adj.iterate(params, terms, strategy, max_iterations=max_iterations, tolerance=tolerance,
-                                dense=dense, describe_singular=datum_module.describe_singular)
+                                dense=dense, describe_singular=datum_module.describe_singular, progress=progress)
         if getattr(strategy, "provisional", False):
             raise datum_module.DatumError("the adjustment converged while the minimal constraints still needed "
-                                          "provisional inner constraints: the datum is not fixed by them")
+                                          f"provisional inner constraints: {strategy.left}")
         result = BundleResult(self, iteration, strategy, info, alpha, alpha0, beta0)
+        result.approach = report
         if statistics:
             result.statistics
         return result
@@ -517,441 +483,72 @@ class Bundle:
         return b
 
 
-def initial_values(bundle, pair=None, up=(0.0, 1.0, 0.0)):
-    """Approximations along the paper's path; fills the bundle's missing values and returns a report.
-
-    1. relative orientation of a stereo pair from photo coordinates alone
-       (photolib.orientation: the left photo held fixed, the base of unit
-       length) -- the pair with most common points, or ``pair``;
-    2. the sequential absolute orientation of that model with the relative
-       control whose points it holds (photolib.absolute_orientation: what the
-       control cannot determine is held at s = 1, no rotation, no shift);
-       ``up`` is a model vector on the upper side (the left camera's y axis);
-    3. further photos by resection, further points by intersection, until
-       every photo and point has a value.
-
-    Values given by the user are kept.  Raises OrientationError (a
-    ValueError) when no pair can be relatively oriented, BundleError when a
-    photo or point cannot be reached.
-    """
-    from . import orientation
-    from .generated.datum import exterior_orientation_similarity
-    photo_ids, point_ids, xy, sigmas = bundle.observation_arrays()
-    sigma = float(np.median(sigmas)) if len(xy) else None
-    coords = {p: {} for p in bundle.photos}
-    for k, j, c in zip(photo_ids, point_ids, xy):
-        coords[k][j] = c
-    pairs = [pair] if pair is not None else sorted(
-        ((a, b) for i, a in enumerate(coords) for b in list(coords)[i + 1:]),
-        key=lambda ab: -len(coords[ab[0]].keys() & coords[ab[1]].keys()))
-    report = {"pair": None, "absolute_orientation": None, "resected": [], "intersected": 0}
-    first_error = None
-    for left, right in pairs[:5]:
-        common = sorted(coords[left].keys() & coords[right].keys(), key=str)
-        try:
-            ro = orientation.relative_orientation({q: coords[left][q] for q in common},
-                                                  {q: coords[right][q] for q in common},
-                                                  bundle.photos[left]["interior"], bundle.photos[right]["interior"],
-                                                  sigma=sigma, pair=(left, right))
-            break
-        except ValueError as error:
-            first_error = first_error or error
-    else:
-        raise first_error or BundleError("initial values: no photo pair to orient relatively")
-    report["pair"] = (left, right)
-    model = dict(ro.model_points)
-    exteriors = {left: np.asarray(ro.exterior_left, float), right: np.asarray(ro.exterior_right, float)}
-    transform = _sequential_orientation(bundle, model, exteriors, up, report)
-    points = {q: transform(np.asarray(x, float)) for q, x in model.items()}
-    orientation_7 = report.pop("parameters")
-    photos = {k: exterior_orientation_similarity(orientation_7, e, np.zeros(6), np.zeros(3))[0]
-              for k, e in exteriors.items()}
-    interiors = {k: bundle.photos[k]["interior"] for k in bundle.photos}
-    for k, p in bundle.photos.items():                  # the user's values win
-        if p["exterior"] is not None:
-            photos[k] = p["exterior"]
-    for q, p in bundle.points.items():
-        if p["approximate"] is not None:
-            points[q] = p["approximate"]
-    while len(photos) < len(bundle.photos):
-        known = {k: len(coords[k].keys() & points.keys()) for k in bundle.photos if k not in photos}
-        k = max(known, key=known.get)
-        if known[k] < 4:
-            raise BundleError(f"initial values: photo {k!r} sees only {known[k]} points of the oriented ones; "
-                              "it cannot be resected")
-        ids = [q for q in coords[k] if q in points]
-        photos[k] = np.asarray(orientation.resection({q: points[q] for q in ids}, {q: coords[k][q] for q in ids},
-                                                     interiors[k], photo_id=k), float)
-        report["resected"].append(k)
-        _intersect_new(orientation, coords, photos, interiors, points, report)
-    _intersect_new(orientation, coords, photos, interiors, points, report)
-    missing = [q for q in bundle.points if q not in points]
-    if missing:
-        raise BundleError(f"initial values: points {missing[:5]} could not be intersected")
-    for k in bundle.photos:
-        bundle.photos[k]["exterior"] = np.asarray(photos[k], float)
-    for q in bundle.points:
-        bundle.points[q]["approximate"] = np.asarray(points[q], float)
-    return report
-
-
-def _sequential_orientation(bundle, model, exteriors, up, report):
-    """X = s R x + C of the relative model from the control it holds (photolib.absolute_orientation)."""
-    from .control import MIN_POINTS
-    cameras = {k: np.asarray(e[3:], float) for k, e in exteriors.items()}
-    known = set(model) | set(cameras)
-    items = []
-    for item in bundle.control:
-        inside = [p for p in item.points if p in known]
-        if len(inside) == len(item.points):
-            items.append(item)
-        elif len(inside) >= MIN_POINTS[item.kind] and item.kind not in ("distance", "angle", "horizontal_angle",
-                                                                        "vertical_angle", "control_point"):
-            from dataclasses import replace
-            items.append(replace(item, points=tuple(inside)))
-    report["parameters"] = np.array([1.0, 0, 0, 0, 0, 0, 0])
-    report["absolute_orientation_items"], report["absolute_orientation_skipped"] = [], []
-    parameters, R = _absolute_orientation(model, cameras, items, up, report)
-    # Eq. (2): the scale from the known distances the model holds, where the orientation did not fix it
-    lookup = {**model, **cameras}
-    ratios = [item.value / np.linalg.norm(parameters[0] * np.subtract(lookup[item.points[0]], lookup[item.points[1]]))
-              for item in items if item.kind == "distance"]
-    if ratios and abs(np.median(ratios) - 1.0) > 1e-6:
-        parameters[0] *= float(np.median(ratios))
-        parameters[4:7] *= float(np.median(ratios))
-        report["scale_from_distances"] = float(np.median(ratios))
-    report["parameters"] = parameters
-    return lambda x: parameters[0] * np.asarray(x, float) @ R.T + parameters[4:7]
-
-
-def _absolute_orientation(model, cameras, items, up, report):
-    """(s, omega, phi, kappa, C) and R of the largest item set photolib.absolute_orientation accepts."""
-    identity = np.array([1.0, 0, 0, 0, 0, 0, 0])
-    if not items:
-        return identity, np.eye(3)
-    try:
-        from .absolute_orientation import PARAMETERS, absolute_orientation
-    except ImportError:                                   # the sequential system is not there
-        return identity, np.eye(3)
-
-    class _Model:
-        model_points, camera_stations, sigma = model, cameras, None
-    items = sorted(items, key=lambda i: SEQUENTIAL_PRIORITY.index(i.kind))
-    result, used, errors = None, [], []
-    for item in items:                    # the largest set of items the sequential solution accepts
-        try:
-            with np.errstate(all="ignore"):
-                trial = absolute_orientation(_Model, used + [item], up=np.asarray(up, float))
-        except ValueError as error:
-            errors.append(f"{item.name}: {error}")
-            continue
-        result, used = trial, used + [item]
-    report["absolute_orientation"] = result
-    report["absolute_orientation_items"] = [i.name for i in used]
-    report["absolute_orientation_skipped"] = errors
-    if result is None:
-        return identity, np.eye(3)
-    parameters = np.array([result.parameters[p] for p in PARAMETERS], dtype=float)
-    if not np.isfinite(parameters).all():
-        return identity, np.eye(3)
-    if not parameters[0] > 1e-9:          # a degenerate scale (the control fixes none): keep the model's
-        parameters[0] = 1.0
-    return parameters, result.rotation
-
-
-SEQUENTIAL_PRIORITY = ("control_point", "vertical_line", "horizontal_plane", "horizontal_angle", "distance",
-                       "sphere", "horizontal_line", "vertical_plane", "vertical_angle", "angle", "circle",
-                       "plane", "line")
-
-
-def _intersect_new(orientation, coords, photos, interiors, points, report):
-    """Intersect every point seen on two or more oriented photos that has no value yet."""
-    new = sorted({q for k in photos for q in coords[k] if q not in points
-                  and sum(q in coords[m] for m in photos) >= 2}, key=str)
-    if not new:
-        return
-    index = {q: n for n, q in enumerate(new)}
-    rows = [(k, q) for k in photos for q in coords[k] if q in index]
-    keys = list(photos)
-    X = orientation.intersect_points(np.array([photos[k] for k in keys]), np.array([interiors[k] for k in keys]),
-                                     [keys.index(k) for k, _ in rows], [index[q] for _, q in rows],
-                                     np.array([coords[k][q] for k, q in rows]), n_points=len(new),
-                                     point_ids=new, on_bad="nan")
-    for q, x in zip(new, X):
-        if np.isfinite(x).all():
-            points[q] = x
-            report["intersected"] += 1
-
-
-class _Label:
-    def __init__(self, label):
-        self.label = label
-
-
-def _n_observed(term):
-    return sum(a.values.reshape(term.n, -1).shape[1] for a in term.observed if a.sigma is not None)
-
-
-def _vector(value, size, label):
-    if value is None:
-        return None
-    v = np.asarray(value, dtype=float).reshape(-1)
-    if v.shape != (size,) or not np.isfinite(v).all():
-        raise BundleError(f"{label}: needs {size} finite numbers, got {value}")
-    return v
-
-
-def _sigma(value, size, label):
-    if value is None:
-        return None
-    s = np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy()
-    if not (np.isfinite(s) & (s > 0)).all():
-        raise BundleError(f"{label}: standard deviations {value} must be positive and finite")
-    return s
-
-
-def _control_point_records(item, ref):
-    value = [np.nan if v is None else float(v) for v in item.value]
-    sigmas = item.sigma if isinstance(item.sigma, (tuple, list)) else (item.sigma,) * 3
-    observed = tuple(c for c in range(3) if item.value[c] is not None and sigmas[c] is not None)
-    exact = tuple(c for c in range(3) if item.value[c] is not None and sigmas[c] is None)
-    value = np.nan_to_num(np.array(value))
-    ref = ("photo", ref[1]) if ref[0] == "station" else ref
-    name = "observed_exterior" if ref[0] == "photo" else "point_coordinates"
-    shift = 3 if ref[0] == "photo" else 0
-    full = np.r_[np.zeros(3), value] if shift else value
-    out = []
-    if observed:
-        sig = np.array([s if s is not None else 1.0 for s in sigmas], dtype=float)
-        full_sigma = np.r_[np.ones(3), sig] if shift else sig
-        out.append(_Record(name, (ref,), full, full_sigma, tuple(shift + c for c in observed), item.name, item.kind))
-    if exact:
-        out.append(_Record(name, (ref,), full, None, tuple(shift + c for c in exact), item.name, item.kind))
-    return out
-
-
-def _batch(records):
-    """Terms from records: one per (condition, kinds of unknowns, exact or observed, rows)."""
-    buckets = {}
-    for rec in records:
-        key = (rec.name, tuple(r[0] for r in rec.refs), rec.sigma is None, rec.rows)
-        buckets.setdefault(key, []).append(rec)
-    terms = []
-    for (name, kinds, exact, rows), recs in buckets.items():
-        spec = conditions.spec(name)
-        args, u = [], 0
-        for block, role, size in spec["blocks"]:
-            if role == "observation":
-                values = np.array([np.asarray(r.value, dtype=float) for r in recs]).reshape(len(recs), -1)
-                values = values[:, 0] if size == 1 else values
-                sigma = None if exact else np.array([np.broadcast_to(np.asarray(r.sigma, dtype=float), (size,))
-                                                     for r in recs]).reshape(values.shape)
-                args.append(adj.Observed(values, sigma))
-            elif role == "constant":
-                raise ValueError(f"{name}: constant blocks are not used by control conditions")
-            else:
-                kind = kinds[u]
-                index = np.array([r.refs[u][1] for r in recs], dtype=int)
-                if kind == "station":
-                    args.append(adj.Unknown("photo", index, (3, 6)))
-                else:
-                    args.append(adj.Unknown(kind, index))
-                u += 1
-        terms.append(adj.Term(name, args, [r.label for r in recs], recs[0].kind, rows))
-    return terms
-
-
 # ----------------------------------------------------------------------------
-# the result
+# the approach: a rough start brought near the solution before the shapes are fitted
+
+APPROACH_TOLERANCE = 1e-3       # largest correction (radians, network sizes) that ends the approach
+APPROACH_ITERATIONS = 15
 
 
-class BundleResult:
-    """Estimates, cofactors, statistics and datum report of a bundle adjustment.
+def needs_approach(params, terms, strategy):
+    """True when the start is rough and something depends on it: shapes, or minimal constraints.
 
-    Attributes: ``photos`` {id: (6,)} exterior orientation (omega, phi,
-    kappa, Xc, Yc, Zc); ``points`` {id: (3,)}; ``shapes`` {item name: (4,)};
-    ``history`` [{iteration, max_correction, sigma0, datum_rows}];
-    ``datum`` the DatumAnalysis at the solution (``datum_initial`` at the
-    approximations); ``datum_method``; ``redundancy``; ``sigma0``;
-    ``statistics`` (lazy, photolib.statistics.Statistics);
-    ``misclosures`` {item name: largest |F| / |grad F| after the adjustment
-    (a length)}.
+    Rough: the datum analysis at the approximations is not decisive
+    (photolib.datum.DatumAnalysis.decisive), i.e. the constraints are far
+    from satisfied there.
     """
+    minimal = isinstance(strategy, datum_module.MinimalConstraints)
+    if not (len(params.shapes) or minimal):
+        return False
+    layout = adj.Layout(params, terms)
+    lin = adj.linearize(params, layout, adj.zero_residuals(layout.terms))
+    return not datum_module.analyse(lin, exclude=(datum_module.MinimalConstraints.KIND,)).decisive
 
-    def __init__(self, bundle, iteration, strategy, info, alpha=0.05, alpha0=0.001, beta0=0.80):
-        self.iteration = iteration
-        P = iteration.parameters
-        self.parameters = P
-        self.photos = {pid: P.photos[k].copy() for k, pid in enumerate(P.photo_ids)}
-        self.points = {qid: P.points[j].copy() for j, qid in enumerate(P.point_ids)}
-        self.shapes = {sid: P.shapes[s].copy() for s, sid in enumerate(P.shape_ids)}
-        self.shape_kinds = dict(zip(P.shape_ids, P.shape_kinds))
-        self.history = iteration.history
-        self.iterations = len(iteration.history)
-        self.converged = iteration.converged
-        self.datum_method = strategy.method
-        self.datum = strategy.analyses[-1] if strategy.analyses else None
-        self.datum_initial = strategy.analyses[0] if strategy.analyses else None
-        self.datum_rows = int(sum(g.n_rows for g in iteration.global_rows))
-        self.surplus_constraints = getattr(strategy, "surplus", 0)
-        lin = iteration.linearization
-        self.n_observations = sum(lt.F.size for lt in lin.terms if lt.W is not None)
-        self.n_constraints = sum(lt.F.size for lt in lin.terms if lt.W is None) + self.datum_rows
-        self.n_unknowns = P.n_unknowns
-        self.redundancy = self.n_observations - self.n_unknowns + self.n_constraints
-        vtpv = adj.weighted_square_sum(lin, iteration.residuals)
-        self.vtpv = vtpv
-        self.sigma0 = math.sqrt(vtpv / self.redundancy) if self.redundancy > 0 else float("nan")
-        self._alphas = (alpha, alpha0, beta0)
-        self._statistics = None
-        self.misclosures = self._misclosures()
-        self.photo_residuals = iteration.residuals[0]     # the collinearity term is first
-        self.observation_index = info
 
-    def _misclosures(self):
-        lin = self.iteration.linearization
-        out = {}
-        final = adj.linearize(self.parameters, lin.layout, self.iteration.residuals)
-        for lt in final.terms:
-            if lt.W is not None:
-                continue
-            grad = np.sqrt(sum(np.sum(J ** 2, axis=2) for J in lt.J))
-            size = np.max(np.abs(lt.F) / np.where(grad > 0, grad, 1.0), axis=1)
-            for label, s in zip(lt.term.labels, size):
-                out[label] = max(out.get(label, 0.0), float(s))
-        return out
+def approach_start(params, terms, info, dense=False, tolerance=APPROACH_TOLERANCE,
+                   max_iterations=APPROACH_ITERATIONS):
+    """(better start, report): the bundle without its shapes and holds, then the shapes fitted anew.
 
-    @property
-    def max_misclosure(self):
-        return max(self.misclosures.values()) if self.misclosures else 0.0
-
-    @property
-    def statistics(self):
-        """photolib.statistics.Statistics (computed on first use)."""
-        if self._statistics is None:
-            alpha, alpha0, beta0 = self._alphas
-            self._statistics = stats_module.compute(self.iteration, alpha, alpha0, beta0)
-        return self._statistics
-
-    # -- cofactors and covariances -------------------------------------------------
-
-    def _ref(self, kind, key):
-        P = self.parameters
-        ids = {"photo": P.photo_ids, "point": P.point_ids, "shape": P.shape_ids}[kind]
-        if key not in ids:
-            raise KeyError(f"no {kind} {key!r} in the result")
-        return adj.Unknown(kind, [ids.index(key)])
-
-    def _kind_of(self, key):
-        P = self.parameters
-        for kind, ids in (("point", P.point_ids), ("photo", P.photo_ids), ("shape", P.shape_ids)):
-            if key in ids:
-                return kind
-        raise KeyError(f"{key!r} is neither a photo, a point nor a shape of the result")
-
-    def covariance(self, key, a_posteriori=False):
-        """Covariance matrix of a photo (6 x 6), point (3 x 3) or shape (4 x 4) by id.
-
-        A priori (sigma0 = 1: the standard deviations given are absolute),
-        or scaled by the a posteriori variance factor.
-        """
-        return self.joint_covariance([key], a_posteriori)
-
-    def joint_covariance(self, keys, a_posteriori=False):
-        """Covariance matrix of several photos / points / shapes together (ids in order)."""
-        L, sol = self.iteration.linearization.layout, self.iteration.solution
-        refs = [L.ref(self._ref(self._kind_of(k), k)) for k in keys]
-        blocks = [[sol.cofactor(a, b)[0] for b in refs] for a in refs]
-        Q = np.block(blocks)
-        return Q * (self.sigma0 ** 2 if a_posteriori else 1.0)
-
-    def standard_deviations(self, key, a_posteriori=False):
-        return np.sqrt(np.diag(self.covariance(key, a_posteriori)))
-
-    def point_covariances(self):
-        """(M, 3, 3) a priori covariances of all points (vectorized)."""
-        L, sol = self.iteration.linearization.layout, self.iteration.solution
-        ref = L.ref(adj.Unknown("point", np.arange(len(self.points))))
-        return sol.cofactor(ref, ref)
-
-    def photo_covariances(self):
-        """(P, 6, 6) a priori covariances of all photos."""
-        L, sol = self.iteration.linearization.layout, self.iteration.solution
-        ref = L.ref(adj.Unknown("photo", np.arange(len(self.photos))))
-        return sol.cofactor(ref, ref)
-
-    def distance(self, first, second):
-        """Adjusted distance between two points (or camera stations) and its a priori standard deviation."""
-        from .generated.distances import point_point_distance
-        a, b = (self.points[k] if k in self.points else self.photos[k][3:] for k in (first, second))
-        F, J = point_point_distance(a, b, 0.0)
-        value = math.sqrt(-F[0])
-        keys = [first, second]
-        Q = self.joint_covariance(keys)
-        grads = []
-        for key, block in zip(keys, ("point_j", "point_s")):
-            g = -J[block].reshape(1, 3) / (2 * value)               # d|a - b| = -dF / (2 |a - b|)
-            grads.append(g if key in self.points else np.hstack([np.zeros((1, 3)), g]))
-        g = np.hstack(grads)
-        return value, float(math.sqrt((g @ Q @ g.T)[0, 0]))
-
-    def shape_radius(self, name):
-        """Radius of a sphere or circle item and its a priori standard deviation.
-
-        Sphere: r^2 = a^2 + b^2 + c^2 + d (Eq. (50)); the gradient comes from
-        the generated ``sphere_radius`` (dr = -dF / (dF/dr)).  Circle: R.
-        """
-        from .generated.shapes import circle_radius, sphere_radius
-        params = self.shapes[name]
-        kind = self.shape_kinds[name]
-        Q = self.covariance(name)
-        if kind == "sphere":
-            r = math.sqrt(params[:3] @ params[:3] + params[3])
-            _, J = sphere_radius(params, r)
-            g = -J["sphere"].reshape(4) / J["radius"].reshape(1)
-        else:
-            r = float(params[3])
-            _, J = circle_radius(params, r)
-            g = J["circle"].reshape(4)
-        return r, float(math.sqrt(g @ Q @ g))
-
-    def control_residuals(self):
-        """{item name: residuals (k,)} of the observed relative control and control points."""
-        out = {}
-        for o in self.statistics.observations:
-            if o.kind == PHOTO_COORDINATES:
-                continue
-            for label, v in zip(o.labels, o.residuals):
-                out[label] = np.concatenate([out[label], v]) if label in out else v.copy()
-        return out
-
-    # -- report -----------------------------------------------------------------
-
-    def summary(self):
-        """A readable summary of the adjustment."""
-        lines = [f"bundle: {len(self.photos)} photos, {len(self.points)} points, {len(self.shapes)} shapes; "
-                 f"{self.n_observations} observations, {self.n_unknowns} unknowns, "
-                 f"{self.n_constraints} constraints (datum: {self.datum_rows})",
-                 f"redundancy r = n - u + c = {self.n_observations} - {self.n_unknowns} + {self.n_constraints} "
-                 f"= {self.redundancy}",
-                 f"iterations: {self.iterations} ({'converged' if self.converged else 'NOT converged'}); "
-                 "largest corrections " + ", ".join(f"{h['max_correction']:.1e}" for h in self.history)]
-        if self.datum is not None:
-            lines.append(f"datum: {self.datum_method}" + (f" ({self.surplus_constraints} more rows than the "
-                         "defect: they act as control)" if self.surplus_constraints > 0 else ""))
-            lines.append(self.datum.summary())
-        if self.misclosures:
-            worst = max(self.misclosures, key=self.misclosures.get)
-            lines.append(f"largest constraint misclosure after adjustment: {self.max_misclosure:.2e} ({worst})")
-        if self._statistics is not None or self.redundancy > 0:
-            st = self.statistics
-            lines.append(str(st.variance))
-            lines.append(f"sum of redundancy numbers: {st.redundancy_number_sum:.3f}")
-            flagged = st.flagged()
-            largest = st.largest()
-            if largest:
-                lines.append(f"largest |w|: {abs(largest[3]):.2f} ({largest[0]} {largest[1]} {largest[2]}); "
-                             f"critical value {st.critical_w:.2f} (alpha0 = {st.alpha0})")
-            lines.append(f"flagged by data snooping: {len(flagged)}"
-                         + ("".join(f"\n  w = {w:+.2f}  {k} {l} {c}" for k, l, c, w in flagged[:10])))
-        return "\n".join(lines)
+    Spheres and circles fitted to rough approximations (Eq. (50), (53)) can
+    hold the adjustment in a wrong minimum: the exact shape conditions pull
+    the points onto the first fit.  So the photos and points are first
+    adjusted with the photo coordinates and the other control only (inner
+    constraints, to ``tolerance``), the shape parameters are then fitted to
+    the adjusted points (:func:`fit_sphere`, :func:`fit_circle`), and the
+    whole adjustment starts from there.  The analysis of the datum is then
+    decisive, so that minimal constraints are checked before their first
+    solve.  A failed approach leaves the start as it was (``report["error"]``).
+    """
+    kept = [t for t in terms if t.kind != datum_module.MinimalConstraints.KIND
+            and not any(u.kind == "shape" for u in t.unknowns)]
+    start = adj.Parameters(params.photos, params.points, np.zeros((0, 4)), list(params.photo_ids),
+                           list(params.point_ids))
+    report = {"ran": True, "iterations": 0, "history": [], "shapes": [], "error": None}
+    try:
+        approached = adj.iterate(start, kept, datum_module.InnerConstraints(), max_iterations=max_iterations,
+                                 tolerance=tolerance, dense=dense,
+                                 describe_singular=datum_module.describe_singular)
+        values, report["history"] = approached.parameters, approached.history
+    except adj.DivergenceError as error:
+        report["error"] = str(error)
+        return params, report
+    except adj.ConvergenceError as error:            # not there yet, but nearer: go on from the last values
+        values, report["history"] = error.parameters, error.history
+        report["error"] = str(error)
+        if values is None:
+            return params, report
+    except adj.AdjustmentError as error:
+        report["error"] = str(error)
+        return params, report
+    report["iterations"] = len(report["history"])
+    out = params.copy()
+    out.photos, out.points = values.photos.copy(), values.points.copy()
+    for s, refs in enumerate(info["shape_refs"]):
+        X = np.array([out.photos[n, 3:] if kind == "station" else out.points[n] for kind, n in refs])
+        fit = fit_sphere if params.shape_kinds[s] == "sphere" else fit_circle
+        try:
+            out.shapes[s] = fit(X, params.shape_ids[s])
+        except ControlError:
+            continue
+        report["shapes"].append(params.shape_ids[s])
+    return out, report

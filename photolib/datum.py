@@ -14,11 +14,13 @@ the identity, of the generated ``point_similarity``,
 constraints, says what each condition feels of each transformation.  The
 rows of J G (each scaled by the size of its row of J) are stacked and
 their singular values computed: a transformation t with J G t = 0 is
-*free* (the control does not fix it), otherwise it is *fixed*.  A
-condition that is only satisfied approximately (constraints at the
-approximations) lets a free transformation look slightly fixed, so the
-tolerance follows the constraint misclosures and the analysis is repeated
-at every iteration; the one reported is the analysis at the solution.
+*free* (the control does not fix it), otherwise it is *fixed*.  An
+observed condition is analysed at observations that satisfy it; a
+constraint that is only satisfied approximately (at rough approximations)
+lets a free transformation look slightly fixed, so the tolerance follows
+the constraint misclosures, the analysis is repeated at every iteration
+(the one reported is the analysis at the solution), and an analysis whose
+free and fixed transformations are not clearly apart is not *decisive*.
 
 The free transformations are then fixed knowingly:
 
@@ -28,7 +30,8 @@ The free transformations are then fixed knowingly:
 * :class:`MinimalConstraints`: values the user holds (a point, some
   coordinates, a photo's exterior orientation, a base length: see
   :func:`hold_point`, :func:`hold_photo`, :func:`hold_distance`), checked
-  to fix exactly the free transformations.
+  before the first solve to fix every free transformation, and not only
+  weakly (:data:`WEAK_HOLD`).
 
 A defect that remains raises :class:`DatumError` naming the free
 transformations.
@@ -37,17 +40,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .adjustment import AdjustmentError, GlobalRows, Unknown
+from .terms import AdjustmentError, GlobalRows, Unknown, evaluate_term
 from .generated import datum as _similarity
 
 __all__ = ["DatumError", "TRANSFORMATIONS", "DatumAnalysis", "datum_matrix", "analyse",
            "describe", "InnerConstraints", "MinimalConstraints", "Hold", "hold_point",
-           "hold_photo", "hold_distance", "describe_singular"]
+           "hold_photo", "hold_distance", "describe_singular", "hold_rows", "unfixed", "WEAK_HOLD"]
 
 TRANSFORMATIONS = ("scale", "rotation about X", "rotation about Y", "rotation about Z",
                    "translation along X", "translation along Y", "translation along Z")
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 STRICT = 1e-6                    # singular value (scaled rows) below which a transformation is free
+DECISIVE_GAP = 10.0              # fixed singular values this far above a loose tolerance: decisive
 
 
 class DatumError(AdjustmentError):
@@ -96,11 +100,14 @@ def _block_G(G, unknown):
     return G[unknown.kind][unknown.index, c0:c1]
 
 
-def _term_JG(lt, G, size):
-    """(J G (N, r, 7), row norms of J (N, r)) of one linearized term; attitudes count as lengths / L."""
+def _term_JG(lt, G, size, jacobians=None):
+    """(J G (N, r, 7), row norms of J (N, r)) of one linearized term; attitudes count as lengths / L.
+
+    ``jacobians`` replaces the term's own J (one per Unknown) when given.
+    """
     JG = 0.0
     norm2 = 0.0
-    for u, J in zip(lt.term.unknowns, lt.J):
+    for u, J in zip(lt.term.unknowns, lt.J if jacobians is None else jacobians):
         JG = JG + J @ _block_G(G, u)
         if u.kind == "photo":
             angles = np.arange(u.columns[0], u.columns[1]) < 3
@@ -153,6 +160,18 @@ class DatumAnalysis:
     def fixed(self):
         return [n for n, s in self.status.items() if s == "fixed"]
 
+    @property
+    def decisive(self):
+        """True when free and fixed are clearly apart: a strict tolerance, or a gap of DECISIVE_GAP.
+
+        At a rough start (constraints far from satisfied) the tolerance is
+        loose and a weakly fixed transformation may look free: not decisive.
+        """
+        fixed = self.singular_values[self.singular_values >= self.tolerance]
+        if self.tolerance <= STRICT * (1 + 1e-9):
+            return True
+        return len(fixed) > 0 and fixed.min() >= DECISIVE_GAP * self.tolerance
+
     def summary(self):
         lines = [f"datum defect left by the control: {self.defect} of 7"]
         lines += [f"  {name:<20} {status}" for name, status in self.status.items()]
@@ -167,34 +186,64 @@ def analyse(lin, exclude=(), strict=STRICT):
     """Datum analysis (:class:`DatumAnalysis`) of a linearization.
 
     Terms whose ``kind`` is in ``exclude`` (the minimal constraints
-    themselves) are left out.  The tolerance is ``strict`` or, where the
-    conditions are not yet satisfied, ten times the root sum of squares of
-    their scaled misclosures |F| / (|grad F| L), whichever is larger: a
-    condition whose *zero set* is invariant (a plane, the cosine law of an
-    angle) but whose value is not, feels a free transformation in
-    proportion to its misclosure.  Terms whose J G vanishes to round-off
-    (collinearity: its value is invariant) do not count.  At the solution
-    every F(x, l_obs + v) is zero and the tolerance is ``strict``.
+    themselves) are left out, and so are terms whose J G vanishes to
+    round-off (collinearity: its value is invariant).  An observed
+    condition is evaluated at the observations that satisfy it at the
+    current unknowns (the observations alone adjusted, :func:`_consistent`):
+    an observed angle then feels no change of scale, as at the solution.
+    The tolerance is ``strict`` or, where the constraints are not yet
+    satisfied, ten times the root sum of squares of their scaled
+    misclosures |F| / (|grad F| L), whichever is larger: a constraint whose
+    *zero set* is invariant (a plane) but whose value is not feels a free
+    transformation in proportion to its misclosure.  At the solution every
+    F is zero and the tolerance is ``strict``.
     """
     P = lin.parameters
     centre, size = centre_and_size(P)
     G = datum_matrix(P, centre, size)
     RtR = np.zeros((7, 7))
     misclosure2 = 0.0
-    for lt in lin.terms:
+    for t, lt in enumerate(lin.terms):
         if lt.term.kind in exclude or not lt.term.unknowns:
             continue
         JG, norm = _term_JG(lt, G, size)
+        if np.abs(JG / np.where(norm > 0, norm, 1.0)[..., None]).max(initial=0.0) <= 1e-10:
+            continue
+        if lt.W is not None:
+            JG, norm = _term_JG(lt, G, size, _consistent(lt, P, lin.residuals[t]))
         safe = np.where(norm > 0, norm, 1.0)
-        scaled = JG / safe[..., None]
-        flat = scaled.reshape(-1, 7)
+        flat = (JG / safe[..., None]).reshape(-1, 7)
         RtR += flat.T @ flat
-        if np.abs(flat).max(initial=0.0) > 1e-10:
+        if lt.W is None:
             misclosure2 += float(np.sum((lt.F / safe / size) ** 2))
     eigenvalues, vectors = np.linalg.eigh(RtR)
     singular = np.sqrt(np.maximum(eigenvalues, 0.0))
     tolerance = max(strict, 10.0 * np.sqrt(misclosure2))
     return DatumAnalysis(singular, vectors, tolerance, float(np.sqrt(misclosure2)), centre, size)
+
+
+def _consistent(lt, parameters, residual, iterations=4):
+    """Jacobians of an observed term's unknowns at observations l that satisfy F(x, l) = 0.
+
+    The observations alone are adjusted (x held): v = -Q A^T (A Q A^T)^-1 (F - A v),
+    repeated; where that fails (a degenerate condition) the term's own Jacobians are kept.
+    """
+    v = np.zeros_like(lt.Q) if residual is None else np.array(residual, dtype=float)
+    with np.errstate(all="ignore"):
+        for _ in range(iterations):
+            F, Ju, Jl = evaluate_term(lt.term, parameters, v)
+            A = np.concatenate(Jl, axis=2)
+            AQA = (A * lt.Q[:, None, :]) @ np.swapaxes(A, 1, 2)
+            w = F - (A @ v[..., None])[..., 0]
+            try:
+                k = np.linalg.solve(AQA, w[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                return lt.J
+            v = -lt.Q * (np.swapaxes(A, 1, 2) @ k[..., None])[..., 0]
+        F, Ju, _ = evaluate_term(lt.term, parameters, v)
+    if not (np.all(np.isfinite(F)) and all(np.all(np.isfinite(J)) for J in Ju)):
+        return lt.J
+    return Ju
 
 
 def _rref(B, order):
@@ -343,10 +392,19 @@ def hold_distance(first_id, second_id):
 class MinimalConstraints:
     """Datum fixed by the user's holds (exact terms of kind "minimal constraint").
 
-    At every iteration the relative control is analysed without the holds,
-    and the holds must fix every free transformation; a defect left raises
-    :class:`DatumError`.  Holds beyond the defect act as absolute control
-    (reported as ``surplus``).
+    At every iteration the relative control is analysed without the holds
+    (:func:`analyse`), and the holds must fix every free transformation:
+    each direction t of the free space must move the held values, |H t| of
+    at least :data:`WEAK_HOLD` (H the holds' rows of J G, scaled like the
+    analysis; t moves the network by one rms unit).  A direction the holds
+    do not fix, or fix more weakly (P6 X held with P1 -> P6 along X: the
+    rotation about Z through P1 moves P6 across X, not along it), raises
+    :class:`DatumError` naming it -- before the system is solved, as soon
+    as the analysis is decisive (:attr:`DatumAnalysis.decisive`).  While it
+    is not (constraints far from satisfied at a rough start, where Bundle
+    .adjust first runs an approach), such directions get provisional inner
+    constraints and the check is repeated (``provisional``).  Holds beyond
+    the defect act as absolute control (reported as ``surplus``).
     """
     method = "minimal constraints"
     KIND = "minimal constraint"
@@ -356,35 +414,66 @@ class MinimalConstraints:
         self.analyses = []
         self.surplus = 0
         self.provisional = False
+        self.left = ""
 
     def rows(self, lin, iteration):
         analysis = analyse(lin, exclude=(self.KIND,))
         self.analyses.append(analysis)
-        centre, size = centre_and_size(lin.parameters)
-        G = datum_matrix(lin.parameters, centre, size)
-        rows = [(_term_JG(lt, G, size)[0].reshape(-1, 7)) for lt in lin.terms if lt.term.kind == self.KIND]
-        H = np.vstack(rows) if rows else np.zeros((0, 7))
-        n_rows = len(H)
-        self.surplus = n_rows - analysis.defect
+        H = hold_rows(lin, self.KIND)
+        self.surplus = len(H) - analysis.defect
         self.provisional = False
         if not analysis.defect:
             return []
-        HB = H @ analysis.free_basis
-        if n_rows == 0:
-            left = analysis.free_basis
-        else:
-            u, s, vt = np.linalg.svd(HB / max(np.abs(HB).max(), 1e-300))
-            rank = int(np.sum(s > 1e-8))
-            left = analysis.free_basis @ vt[rank:].T
+        left, response = unfixed(H, analysis.free_basis)
         if not left.shape[1]:
             return []
-        if analysis.tolerance > STRICT * (1 + 1e-9):
-            # the constraints are not yet satisfied, so the analysis is loose: hold what looks
-            # free for this iteration only (inner constraints on it) and decide when it is strict
+        if not analysis.decisive:
             self.provisional = True
+            self.left = self.message(left, response, analysis)
             return _inner_rows(lin, left, "provisional inner constraints")
-        raise DatumError("the minimal constraints leave the datum free: " + "; ".join(describe(left, analysis.centre, analysis.size))
-                         + f" (the control leaves {analysis.defect} free: {'; '.join(analysis.free)})")
+        raise DatumError(self.message(left, response, analysis))
+
+    @staticmethod
+    def message(left, response, analysis):
+        """Words for the free transformations the holds leave (and how weakly they fix them)."""
+        words = "; ".join(describe(left, analysis.centre, analysis.size))
+        weak = response[response > 1e-9]
+        how = (f" (the holds fix it only weakly: they move by {weak.min():.1e} of the network's displacement, "
+               f"less than {WEAK_HOLD}; hold a value that this transformation moves across, not along)"
+               if len(weak) else "")
+        return (f"the minimal constraints leave the datum free: {words}{how} (the control leaves "
+                f"{analysis.defect} free: {'; '.join(analysis.free)})")
+
+
+WEAK_HOLD = 0.02    # smallest displacement of the held values by a free transformation of one network unit
+
+
+def hold_rows(lin, kind=MinimalConstraints.KIND):
+    """Rows of J G (n, 7) of the holds, each scaled by the size of its row of J (as in :func:`analyse`)."""
+    centre, size = centre_and_size(lin.parameters)
+    G = datum_matrix(lin.parameters, centre, size)
+    rows = []
+    for lt in lin.terms:
+        if lt.term.kind == kind:
+            JG, norm = _term_JG(lt, G, size)
+            rows.append((JG / np.where(norm > 0, norm, 1.0)[..., None]).reshape(-1, 7))
+    return np.vstack(rows) if rows else np.zeros((0, 7))
+
+
+def unfixed(H, basis):
+    """(directions (7, m) of span(basis) that H moves by less than WEAK_HOLD, their responses (m,)).
+
+    Singular value decomposition of H B: right singular vectors with a
+    singular value below the threshold, and those beyond the rank of H.
+    """
+    d = basis.shape[1]
+    if not len(H):
+        return basis, np.zeros(d)
+    _, s, vt = np.linalg.svd(H @ basis)
+    response = np.zeros(d)
+    response[:len(s)] = s
+    weak = response < WEAK_HOLD
+    return basis @ vt[weak].T, response[weak]
 
 
 def _inner_rows(lin, basis, label, points=None):

@@ -73,7 +73,7 @@ def plot_mission_plan(mission, items=None, ax=None, view_length=2.0, annotate_it
     ax.scatter(terrain[:, 0], terrain[:, 1], s=6, color="lightgrey", label="other object points", zorder=1)
     stations = {p: mission.photos[p].exterior[3:] for p in mission.photo_ids}
     lookup = {**xyz, **stations}
-    handles = {}
+    handles, stacked = {}, {}
     for item in items:
         colour = CONTROL_COLOURS.get(item.kind, "black")
         P = np.array([lookup[p] for p in item.points])
@@ -81,7 +81,8 @@ def plot_mission_plan(mission, items=None, ax=None, view_length=2.0, annotate_it
             for side in (1, 2):
                 ax.plot(P[[0, side], 0], P[[0, side], 1], color=colour, lw=1.2, zorder=2)
         elif item.kind in ("sphere", "circle") or item.kind.endswith("plane"):
-            order = np.argsort(np.arctan2(*(P[:, :2] - P[:, :2].mean(axis=0)).T[::-1]))
+            d = P[:, :2] - P[:, :2].mean(axis=0)            # points in the order of their azimuth
+            order = np.argsort(np.arctan2(d[:, 1], d[:, 0]))
             ring = np.r_[order, order[:1]] if item.kind in ("sphere", "circle") else order
             ax.plot(P[ring, 0], P[ring, 1], color=colour, lw=0.8, alpha=0.6, zorder=2)
         else:
@@ -90,8 +91,13 @@ def plot_mission_plan(mission, items=None, ax=None, view_length=2.0, annotate_it
         handles.setdefault(item.kind, Line2D([], [], color=colour, marker="o", ms=4, lw=1,
                                              label=item.kind.replace("_", " ")))
         if annotate_items:
-            ax.annotate(item.name, P[:, :2].mean(axis=0), textcoords="offset points", xytext=(6, -10),
-                        fontsize=7, color=colour)
+            at = P[0, :2] if item.kind.endswith("angle") else P[:, :2].mean(axis=0)
+            key = tuple(np.round(at, 1))
+            stacked[key] = stacked.get(key, -1) + 1            # labels at one place go one under the other
+            left = item.kind.endswith("angle")                 # an angle's name left of its apex
+            ax.annotate(item.name, at, textcoords="offset points", ha="right" if left else "left",
+                        xytext=(-6 if left else 6, (4 if left else -10) - 9 * stacked[key]), fontsize=7, color=colour,
+                        bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.7})
     R = rotation_matrices(mission.exteriors())
     for k, p in enumerate(mission.photo_ids):
         c = stations[p]
@@ -116,30 +122,35 @@ def plot_mission_plan(mission, items=None, ax=None, view_length=2.0, annotate_it
 # angles
 
 
-def plot_angle_sensitivity(theta, sensitivity, relative_error, ax=None, refused=None):
+def plot_angle_sensitivity(theta, sensitivity, relative_error, ax=None, threshold=0.1):
     """|dF/dtheta| of Eq. (47) (left axis) and the relative error of its linearization (right, log).
 
     ``theta`` (n,) radians, drawn in degrees; ``sensitivity`` (n,) values of
-    dF/dtheta; ``relative_error`` (n,) of the first-order term;
-    ``refused`` an angle (radians) within which of 0 and pi a band is shaded.
+    dF/dtheta; ``relative_error`` (n,) of the first-order term; where it
+    exceeds ``threshold`` the angles are shaded.
     """
     _check_same_length("plot_angle_sensitivity", theta, sensitivity, relative_error)
     ax = _axes(ax, (8.0, 4.5))
     degrees = np.degrees(theta)
+    relative_error = np.asarray(relative_error, float)
     ax.plot(degrees, np.abs(sensitivity), color="tab:blue", lw=2, label="|dF/dθ| = 2 L12 L13 |sin θ|")
     ax.set_xlabel("angle θ [degrees]")
     ax.set_ylabel("|dF/dθ| [m²/rad]", color="tab:blue")
     ax.set_xlim(0, 180)
-    ax.set_ylim(bottom=0)
+    ax.set_ylim(0, 1.25 * np.abs(sensitivity).max())
     bx = ax.twinx()
     bx.semilogy(degrees, relative_error, color="tab:red", lw=1.5, ls="--",
                 label="relative error of the linear term")
     bx.set_ylabel("|F - (F0 + A δθ)| / |A δθ|", color="tab:red")
-    if refused is not None:
-        for lo, hi in ((0.0, np.degrees(refused)), (180.0 - np.degrees(refused), 180.0)):
-            ax.axvspan(lo, hi, color="tab:red", alpha=0.12, lw=0)
-    lines = ax.get_lines() + bx.get_lines()
-    ax.legend(lines, [line.get_label() for line in lines], fontsize=8, loc="upper center")
+    handles = ax.get_lines() + bx.get_lines()
+    bad = relative_error > threshold
+    edges = np.flatnonzero(np.diff(np.r_[0, bad.astype(int), 0]))
+    for lo, hi in zip(edges[::2], edges[1::2] - 1):
+        span = ax.axvspan(degrees[lo], degrees[hi], color="tab:red", alpha=0.15, lw=0,
+                          label=f"linear term wrong by more than {100 * threshold:.0f} %")
+    if len(edges):
+        handles.append(span)
+    ax.legend(handles, [h.get_label() for h in handles], fontsize=8, loc="upper center", ncol=2)
     ax.set_title("The cosine law, Eq. (47), loses its grip on θ near 0 and π")
     return ax
 
@@ -197,7 +208,7 @@ def plot_off_plane(azimuth, heights, ax=None, highlight=None, unit_scale=1000.0,
 
 
 def plot_monte_carlo(samples, predicted_sigma, true_value=None, ax=None, label="estimate", unit_scale=1000.0,
-                     unit="mm", bins=12):
+                     unit="mm", bins=16):
     """Histogram of repeated estimates and the normal density with the predicted sigma.
 
     ``samples`` (n,) in metres (shown times ``unit_scale``), centred on
@@ -210,14 +221,15 @@ def plot_monte_carlo(samples, predicted_sigma, true_value=None, ax=None, label="
     centre = samples.mean() if true_value is None else true_value
     errors = unit_scale * (samples - centre)
     s = unit_scale * predicted_sigma
-    ax.hist(errors, bins=bins, density=True, color="tab:blue", alpha=0.5, label=f"{len(samples)} runs")
+    ax.hist(errors, bins=bins, range=(-4 * s, 4 * s), density=True, color="tab:blue", alpha=0.5,
+            label=f"{len(samples)} runs")
     x = np.linspace(-4 * s, 4 * s, 200)
     ax.plot(x, np.exp(-0.5 * (x / s) ** 2) / (s * np.sqrt(2 * np.pi)), color="black",
             label=f"predicted σ = {s:.2f} {unit}")
     ax.set_xlabel(f"{label} - {'truth' if true_value is not None else 'mean'} [{unit}]")
     ax.set_ylabel("density")
     ax.set_title(f"{label}: empirical std {np.std(errors, ddof=1):.2f} {unit}", fontsize=10)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, loc="upper left")
     return ax
 
 
@@ -225,24 +237,31 @@ def plot_monte_carlo(samples, predicted_sigma, true_value=None, ax=None, label="
 # the mission
 
 
-def plot_control_precision(cases, sigmas, defects, free, ax=None, unit_scale=1000.0, unit="mm"):
+def plot_control_precision(cases, sigmas, defects, free, ax=None, unit_scale=1000.0, unit="mm", log=True):
     """Bars: the median point standard deviation of each control set, with its datum defect.
 
     ``cases`` (n,) names; ``sigmas`` (n,) median point sigma in metres;
     ``defects`` (n,) the defect left by the control; ``free`` (n,) short
-    words for the free transformations (written on the bar).
+    words for the free transformations (written after the bar).  ``log``:
+    a logarithmic axis (the bars start at half the smallest value).
     """
     _check_same_length("plot_control_precision", cases, sigmas, defects, free)
     ax = _axes(ax, (9.0, 0.55 * len(cases) + 1.5))
     y = np.arange(len(cases))
     values = unit_scale * np.asarray(sigmas, float)
     colours = plt.get_cmap("viridis")(np.asarray(defects, float) / 7.0)
-    ax.barh(y, values, color=colours)
+    floor = 0.5 * values.min() if log else 0.0
+    ax.barh(y, values - floor, left=floor, color=colours)
     for k, (v, d, f) in enumerate(zip(values, defects, free)):
-        ax.text(v, k, f"  defect {d}: {f}", va="center", fontsize=7)
+        ax.text(v * 1.04 if log else v, k, f"  defect {d}: {f}", va="center", fontsize=7)
     ax.set_yticks(y, cases, fontsize=8)
     ax.invert_yaxis()
-    ax.set_xlim(0, 1.9 * values.max())
+    if log:
+        ax.set_xscale("log")
+        ax.set_xlim(floor, values.max() * 8)
+    else:
+        ax.set_xlim(0, 1.9 * values.max())
+    ax.grid(axis="x", alpha=0.3, which="both")
     ax.set_xlabel(f"median point standard deviation sqrt(trace C_XX) [{unit}] (inner constraints)")
     ax.set_title("How each kind of control changes the datum and the precision", fontsize=10)
     return ax
@@ -267,20 +286,22 @@ def plot_error_comparison(errors, ax=None, unit_scale=1000.0, unit="mm"):
     return ax
 
 
-def plot_error_vectors(xy, errors, ax=None, exaggeration=100.0, title=None):
+def plot_error_vectors(xy, errors, ax=None, exaggeration=100.0, title=None, height_limit=None):
     """Plan of point errors: arrows of the plan error times ``exaggeration``, colour the height error.
 
-    ``xy`` (n, 2) positions; ``errors`` (n, 3) estimate minus truth in metres.
+    ``xy`` (n, 2) positions; ``errors`` (n, 3) estimate minus truth in metres;
+    ``height_limit`` (metres) the colour range +- (default: the largest
+    height error), so that several panels can share one scale.
     """
     xy, errors = np.asarray(xy, float), np.asarray(errors, float)
     _check_same_length("plot_error_vectors", xy, errors)
     ax = _axes(ax, (6.0, 6.0))
     dz = 1000.0 * errors[:, 2]
-    limit = max(np.abs(dz).max(), 1e-9)
+    limit = 1000.0 * height_limit if height_limit is not None else max(np.abs(dz).max(), 1e-9)
+    ax.scatter(xy[:, 0], xy[:, 1], s=3, color="black", zorder=1)
     q = ax.quiver(xy[:, 0], xy[:, 1], exaggeration * errors[:, 0], exaggeration * errors[:, 1], dz,
-                  cmap="coolwarm", clim=(-limit, limit), angles="xy", scale_units="xy", scale=1.0, width=0.004)
+                  cmap="turbo", clim=(-limit, limit), angles="xy", scale_units="xy", scale=1.0, width=0.005, zorder=2)
     ax.figure.colorbar(q, ax=ax, fraction=0.046, pad=0.02, label="height error [mm]")
-    ax.scatter(xy[:, 0], xy[:, 1], s=3, color="black")
     ax.set_aspect("equal")
     ax.set_xlabel("X [m]")
     ax.set_ylabel("Y [m]")

@@ -246,13 +246,14 @@ def _components(term):
     names = []
     for arg, (block, role, size) in zip(term.arguments, spec["blocks"]):
         if role == "observation" and arg.sigma is not None:
-            names += ["x", "y"] if block == "photo_coordinates" and size == 2 else \
+            every = ["x", "y"] if block == "photo_coordinates" and size == 2 else \
                 [block] if size == 1 else [f"{block}[{k}]" for k in range(size)]
+            names += [every[k] for k in arg.columns(term.n)]
     return tuple(names)
 
 
 def _observed_values(term):
-    return np.concatenate([a.values.reshape(term.n, -1) for a in term.observed if a.sigma is not None], axis=1)
+    return np.concatenate([a.observed_values(term.n) for a in term.observed if a.sigma is not None], axis=1)
 
 
 def compute(iteration, alpha=0.05, alpha0=0.001, beta0=0.80):

@@ -115,11 +115,14 @@ def test_damped_steps_recover_a_poor_scale():
     centre = np.mean(list(approx["points"].values()), axis=0)
     approx = {"photos": {p: np.r_[e[:3], centre + (e[3:] - centre) / 3] for p, e in approx["photos"].items()},
               "points": {q: centre + (x - centre) / 3 for q, x in approx["points"].items()}}
-    r = build(m, approx).adjust(statistics=False)
+    r = build(m, approx).adjust(statistics=False, approach=False)
     assert r.converged and min(h["step"] for h in r.history) < 1.0
     truth = build(m, {"photos": {p: m.photos[p].exterior for p in m.photo_ids},
                       "points": dict(m.object_points)}).adjust(statistics=False)
     assert abs(r.sigma0 - truth.sigma0) < 1e-9
+    approached = build(m, approx).adjust(statistics=False)         # the approach takes the damped steps
+    assert approached.approach["ran"] and min(h["step"] for h in approached.approach["history"]) < 1.0
+    assert abs(approached.sigma0 - truth.sigma0) < 1e-9
 
 
 def _term(points_index, xy, photos_index, interiors):
@@ -186,3 +189,52 @@ def test_vertical_angle_on_a_vertical_plane_is_redundant():
     angle = ControlItem("vertical_angle", rock.points[:3], name="angle on the face")
     with pytest.raises(adj.ConstraintConflictError, match="'angle on the face', 'rock face'.*redundant"):
         build(m, approx, [angle]).adjust()
+
+
+# ---------------------------------------------------------------------------- history, progress, module sizes
+
+
+def _rough_levelled_network(seed=0):
+    """Three photos, a gnomon (vertical line, length) and a level deck, from a rough start (3 cm, 0.3 deg)."""
+    m = simulate_mission(seed, n_photos=3, n_points=10)
+    by = {c.name: c for c in m.control}
+    rng = np.random.default_rng(seed)
+    approx = {"photos": {p: m.photos[p].exterior + rng.normal(0, [5e-3] * 3 + [3e-2] * 3) for p in m.photo_ids},
+              "points": {q: m.object_points[q] + rng.normal(0, 3e-2, 3) for q in m.point_ids}}
+    return Bundle.from_mission(m, control=[by["gnomon vertical"], by["gnomon length"], by["lander deck"]],
+                               approximations=approx)
+
+
+def test_history_sigma0_uses_the_redundancy_of_its_own_iteration():
+    """At a rough start the first datum analysis holds more rows than the last: each sigma0 uses its own r."""
+    r = _rough_levelled_network().adjust(statistics=False)
+    rows = [h["datum_rows"] for h in r.history]
+    assert rows[0] > rows[-1] == r.datum_rows                       # the datum rows did change
+    for h in r.history:
+        assert h["redundancy"] == r.redundancy + h["datum_rows"] - r.datum_rows
+        assert abs(h["sigma0"] - np.sqrt(h["vtpv"] / h["redundancy"])) < 1e-12
+    assert abs(r.history[-1]["sigma0"] - r.sigma0) < 1e-12 * r.sigma0
+
+
+def test_progress_is_called_once_per_iteration():
+    entries = []
+    r = _rough_levelled_network().adjust(statistics=False, progress=entries.append)
+    assert len(entries) == r.iterations and [e["iteration"] for e in entries] == list(range(1, r.iterations + 1))
+    for e, h in zip(entries, r.history):
+        assert e["max_correction"] == h["max_correction"] and e["sigma0"] == h["sigma0"]
+
+
+def test_engine_modules_stay_focused():
+    """The guide's ~600 lines per module; the old names stay importable from photolib.adjustment / bundle."""
+    from pathlib import Path
+    import photolib
+    root = Path(photolib.__file__).parent
+    for name in ("adjustment", "terms", "layout", "reduction", "bundle", "bundle_terms", "bundle_result",
+                 "initial_values", "datum", "statistics"):
+        assert len((root / f"{name}.py").read_text().splitlines()) <= 620, name
+    import photolib.bundle as bundle
+    for name in ("Layout", "Linearization", "ReducedSolution", "DenseSolution", "GlobalRows", "Term", "Unknown",
+                 "linearize", "solve_dense", "solve_reduced", "weighted_square_sum", "residual_update", "iterate"):
+        assert hasattr(adj, name), name
+    for name in ("Bundle", "BundleResult", "BundleError", "fit_circle", "fit_sphere", "initial_values"):
+        assert hasattr(bundle, name), name

@@ -271,3 +271,70 @@ def test_weighted_approximations_fix_the_datum_and_radius_sigma():
     assert "gnomon length" in r.control_residuals()
     r_circle, s_circle = r.shape_radius("crater rim")
     assert abs(r_circle - r.shapes["crater rim"][3]) < 1e-15 and s_circle > 0
+
+
+# ---------------------------------------------------------------------------- rough starts and angles only
+
+
+def _scene(name):
+    from photolib.commands.simulate import bundle_mission
+    return bundle_mission(name)
+
+
+def _start(m, seed, angle=np.radians(1.0), station=0.10, point=0.05):
+    rng = np.random.default_rng([seed, 1970, 5])
+    return {"photos": {p: m.photos[p].exterior + rng.normal(0, [angle] * 3 + [station] * 3) for p in m.photo_ids},
+            "points": {q: m.object_points[q] + rng.normal(0, point, 3) for q in m.point_ids}}
+
+
+@pytest.mark.parametrize("scene", ["surface", "surface_shapes"])
+def test_a_start_off_by_a_degree_and_ten_centimetres_reaches_the_solution(scene):
+    """Shapes fitted to rough points could hold the adjustment in a wrong minimum (s0 = 4.12 on 'surface')."""
+    m, control = _scene(scene)
+    reference = Bundle.from_mission(m, control=control, approximations="truth").adjust(statistics=False)
+    for seed in (0, 1):
+        r = Bundle.from_mission(m, control=control, approximations=_start(m, seed)).adjust(statistics=False)
+        assert r.converged and abs(r.sigma0 - reference.sigma0) < 1e-8, (seed, r.sigma0, reference.sigma0)
+        P, T = (np.array([x.points[q] for q in m.point_ids]) for x in (r, reference))
+        assert np.abs(similarity_fit(P, T) - T).max() < 1e-7
+        assert r.approach["ran"] and sorted(r.approach["shapes"]) == sorted(r.shapes)
+
+
+def test_angles_alone_fix_nothing_and_are_adjusted_from_the_papers_path():
+    """Known angles (Eq. (47)-(49)) fix no similarity: inner constraints hold all seven."""
+    from photolib.project import to_bundle
+    from photolib.commands.simulate import bundle_project
+    project, m = bundle_project("surface_angles")
+    b = to_bundle(project)
+    b.control = [c for c in b.control if c.kind == "angle"]
+    report = b.initial_values()
+    left, right = report["pair"]
+    base = np.linalg.norm(b.photos[left]["exterior"][3:] - b.photos[right]["exterior"][3:])
+    assert abs(base - 1.0) < 1e-9                 # an angle determines nothing: the model keeps its unit base
+    r = b.adjust(statistics=False)
+    assert r.converged and r.datum.defect == 7 and r.datum_rows == 7
+    everything = to_bundle(project)
+    everything.initial_values()
+    r = everything.adjust(statistics=False)
+    assert r.converged and r.datum.status["scale"] == "free" and r.datum.defect == 5
+
+
+def test_initial_values_fall_back_to_the_model_when_the_orientation_is_unusable(monkeypatch):
+    """An absolute orientation whose parameters stay free (or are absurd) is not used: the unit-base model is."""
+    import photolib.absolute_orientation as ao
+    m, control = _scene("surface_angles")
+    real = ao.absolute_orientation
+
+    def unusable(model, items, sigma=None, up=None):
+        result = real(model, items, sigma=sigma, up=up)
+        result.parameters["s"] = 1e-7                          # a collapsed scale ...
+        result.status["s"] = "free"                            # ... that nothing determined
+        return result
+    monkeypatch.setattr(ao, "absolute_orientation", unusable)
+    b = Bundle.from_mission(m, control=control)
+    report = b.initial_values()
+    assert report["absolute_orientation"] is None and report["absolute_orientation_skipped"]
+    base = np.linalg.norm(b.photos[report["pair"][0]]["exterior"][3:] - b.photos[report["pair"][1]]["exterior"][3:])
+    assert abs(base - 1.0) < 1e-9                              # the relative orientation's unit base
+    r = b.adjust(statistics=False)
+    assert r.converged and r.datum.defect == 5

@@ -202,3 +202,59 @@ def test_no_datum_with_a_defect_is_named(noisy):
     m, b = noisy
     with pytest.raises(datum.DatumError, match="translation along X.*rotation about Z"):
         b.adjust(datum=None)
+
+
+# ---------------------------------------------------------------------------- minimal constraints checked before solving
+
+
+@pytest.fixture(scope="module")
+def surface():
+    """Six stations along a traverse; P1 -> P6 runs about 14 m along X (7.5 mrad off it)."""
+    m = simulate_mission(0, n_photos=6, n_points=60)
+    return m, [c for c in m.control if c.kind not in ("sphere", "circle")]
+
+
+def _rough(m, seed=3, angle=6e-3, station=3e-2, point=1.5e-2):
+    rng = np.random.default_rng(seed)
+    return {"photos": {p: m.photos[p].exterior + rng.normal(0, [angle] * 3 + [station] * 3) for p in m.photo_ids},
+            "points": {q: m.object_points[q] + rng.normal(0, point, 3) for q in m.point_ids}}
+
+
+def _count_solves(monkeypatch):
+    calls = []
+    original = adj.ReducedSolution.__init__
+
+    def counting(self, *args, **kwargs):
+        calls.append(1)
+        original(self, *args, **kwargs)
+    monkeypatch.setattr(adj.ReducedSolution, "__init__", counting)
+    return calls
+
+
+def test_holds_that_leave_a_rotation_free_are_refused_before_solving(surface, monkeypatch):
+    """P1 X, Y, Z and P6 X with P1 -> P6 along X: the rotation about Z through P1 is (nearly) free."""
+    m, control = surface
+    approx = {"photos": {p: m.photos[p].exterior.copy() for p in m.photo_ids}, "points": dict(m.object_points)}
+    approx["photos"]["P6"][4] = approx["photos"]["P1"][4]               # P1 -> P6 exactly along X
+    holds = [datum.hold_point("P1"), datum.hold_point("P6", "X")]
+    calls = _count_solves(monkeypatch)
+    for a in (approx, "truth"):                                         # exactly, and 7.5 mrad off the X axis
+        b = Bundle.from_mission(m, control=control, approximations=a)
+        with pytest.raises(datum.DatumError, match="leave the datum free: rotation about the axis Z through"):
+            b.adjust(datum=holds)
+    assert not calls                                                    # found by the datum check, no solve
+
+
+def test_holds_checked_after_a_rough_start(surface):
+    m, control = surface
+    approx = _rough(m)
+    approx["photos"]["P6"][4] = approx["photos"]["P1"][4]
+    b = Bundle.from_mission(m, control=control, approximations=approx)
+    with pytest.raises(datum.DatumError, match="rotation about the axis Z"):
+        b.adjust(datum=[datum.hold_point("P1"), datum.hold_point("P6", "X")])
+    good = b.adjust(datum=[datum.hold_point("P1"), datum.hold_point("P6", "Y")])
+    inner = b.adjust()
+    assert good.converged and abs(good.sigma0 - inner.sigma0) < 1e-9 and good.redundancy == inner.redundancy
+    np.testing.assert_allclose(good.points[m.point_ids[0]] - good.points[m.point_ids[-1]],
+                               inner.points[m.point_ids[0]] - inner.points[m.point_ids[-1]], atol=5e-2)
+    assert abs(good.photos["P6"][4] - approx["photos"]["P6"][4]) < 1e-12

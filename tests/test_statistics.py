@@ -140,3 +140,31 @@ def test_planted_distance_blunder_is_flagged():
     row = dist.labels.index("gnomon length")
     assert dist.redundancy_numbers[row, 0] > 0.2 and abs(w) > r.statistics.critical_w
     assert dist.mdb[row, 0] < 12 * control[[c.name for c in control].index("gnomon length")].sigma
+
+
+def test_partial_control_points_have_only_their_known_coordinates_as_observations():
+    m = simulate_mission(16, n_photos=4, n_points=10)
+    heights = [ControlItem("control_point", (q,), value=(None, None, float(m.object_points[q][2])), sigma=0.002,
+                           name=f"height {q}") for q in m.point_ids[:3]]
+    plan = ControlItem("control_point", (m.point_ids[4],), value=(*m.object_points[m.point_ids[4]][:2], None),
+                       sigma=0.01, name="plan")
+    station = ControlItem("control_point", ("P2",), value=(None, None, float(m.photos["P2"].exterior[5])),
+                          sigma=0.005, name="mast height")
+    r = Bundle.from_mission(m, control=list(m.control) + heights + [plan, station],
+                            approximations="truth").adjust()
+    s = r.statistics
+    by_label = {}
+    for o in s.observations:
+        if o.kind == "control_point":
+            for label, v, rn in zip(o.labels, o.residuals, o.redundancy_numbers):
+                by_label.setdefault(label, []).append((o.components, v, rn))
+    assert {lab: [c for c, _, _ in rows] for lab, rows in by_label.items()} == {
+        **{f"height {q}": [("control_coordinates[2]",)] for q in m.point_ids[:3]},
+        "plan": [("control_coordinates[0]", "control_coordinates[1]")],
+        "mast height": [("exterior_observed[5]",)]}
+    table = s.table()
+    rows = [k for k, lab in zip(table["kind"], table["label"]) if k == "control_point"]
+    assert len(rows) == 3 + 2 + 1                             # one row per known coordinate
+    heights = [float(rn[0]) for lab, rows in by_label.items() if lab.startswith("height") for _, _, rn in rows]
+    assert min(heights) > 0.1                                # three heights: one more than the datum needs
+    assert abs(s.redundancy_number_sum - r.redundancy) < 1e-6

@@ -41,11 +41,11 @@ def _errors(result, mission):
     return _similarity_rms(P, T), float(np.sqrt(np.mean(d ** 2)))
 
 
-def _approximations(mission, seed):
+def _approximations(mission, seed, angle=1e-3, station=1e-2, point=1e-2):
     rng = np.random.default_rng(seed)
-    return {"photos": {p: mission.photos[p].exterior + rng.normal(0, [1e-3] * 3 + [1e-2] * 3)
+    return {"photos": {p: mission.photos[p].exterior + rng.normal(0, [angle] * 3 + [station] * 3)
                        for p in mission.photo_ids},
-            "points": {q: x + rng.normal(0, 1e-2, 3) for q, x in mission.object_points.items()}}
+            "points": {q: x + rng.normal(0, point, 3) for q, x in mission.object_points.items()}}
 
 
 SHORT = {"scale": "s", "rotation about X": "rX", "rotation about Y": "rY", "rotation about Z": "rZ",
@@ -83,6 +83,11 @@ def run(figures_dir):
     full = b.adjust()
     rows.append(_row("surface mission (paper's initial values)", full, mission, len(mission.control)))
     analyses.append(("all relative control", full.datum))
+    # a rough start (1 degree, 10 cm, 5 cm): the approach (no shapes, then shapes fitted anew) comes first
+    rough = Bundle.from_mission(mission, approximations=_approximations(mission, 2, np.radians(1.0), 0.10, 0.05))
+    rough = rough.adjust(statistics=False)
+    rows.append({**_row("rough start (1 deg, 10 cm, 5 cm)", rough, mission, len(mission.control)),
+                 "iterations": f"{rough.approach.get('iterations', 0)} + {rough.iterations}"})
     bad, index = mission.with_blunder(size=20 * mission.sigma_photo)
     planted = f"{bad.point_ids[bad.point_index[index]]} on {bad.photo_ids[bad.photo_index[index]]}"
     blunder = Bundle.from_mission(bad, approximations={"photos": full.photos, "points": full.points}).adjust()
@@ -101,6 +106,9 @@ def run(figures_dir):
         print(f"  {row['case']:<42} defect {row['defect']}  sigma0 {row['sigma0']}  r {row['redundancy']:>5}  "
               f"misclosure {row['misclosure']}  shape {row['shape_rms_mm']} mm  distances "
               f"{row['distance_rms_mm']}{' mm' if row['distance_rms_mm'][0] != '(' else ''}  free: {row['free']}")
+    print(f"rough start: {rough.approach.get('iterations', 0)} iterations of the approach (without shapes and "
+          f"holds; shapes then fitted anew: {', '.join(rough.approach.get('shapes', []))}), {rough.iterations} of the "
+          f"adjustment; sigma0 {rough.sigma0:.6f} (from the paper's initial values {full.sigma0:.6f})")
     print(full.summary())
     print(f"planted blunder {planted!r} (20 sigma): largest |w| = {abs(found[3]):.1f} at {found[1]} {found[2]}"
           f" -> {'found' if found[1] == planted else 'NOT found'}")

@@ -1,0 +1,147 @@
+"""From control items to the terms of the simultaneous system: records, batches, shape fits.
+
+Each control item of a :class:`photolib.bundle.Bundle` becomes condition
+instances (:class:`_Record`: the generated function, the unknowns it
+touches, its observed value and sigma or none for a constraint); records
+of the same condition and kind are batched into one
+:class:`photolib.terms.Term`.  The shapes' extra parameters start from the
+algebraic fits :func:`fit_sphere` (Eq. (50)) and :func:`fit_circle`
+(Eq. (53)).
+"""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from . import conditions
+from . import terms as adj
+from .control import ControlError
+
+__all__ = ["BundleError", "CONSTRAINT_KINDS", "PHOTO_COORDINATES", "fit_sphere", "fit_circle"]
+
+CONSTRAINT_KINDS = ("vertical_plane", "horizontal_plane", "plane", "vertical_line", "horizontal_line", "line")
+PHOTO_COORDINATES = "photo coordinates"
+
+
+class BundleError(adj.InputError):
+    """Bad bundle input; the message names the photo, point or item."""
+
+
+# ----------------------------------------------------------------------------
+# algebraic fits for the initial values of shape parameters
+
+
+def fit_sphere(points, label="sphere"):
+    """(a, b, c, d) of Eq. (50) by linear least squares: X^2+Y^2+Z^2 = 2aX + 2bY + 2cZ + d."""
+    P = np.asarray(points, dtype=float)
+    A = np.column_stack([2 * P, np.ones(len(P))])
+    s = np.linalg.svd(P - P.mean(axis=0), compute_uv=False) if len(P) >= 3 else np.zeros(3)
+    if len(P) < 4 or s[2] < 1e-9 * s[0]:
+        raise ControlError(f"{label}: the points lie on a plane (or are too few): they define no sphere")
+    x, *_ = np.linalg.lstsq(A, np.sum(P ** 2, axis=1), rcond=None)
+    return x
+
+
+def fit_circle(points, label="circle"):
+    """(X0, Y0, Z0, R) of Eq. (53): plane by SVD, then the algebraic circle fit in that plane."""
+    P = np.asarray(points, dtype=float)
+    centre = P.mean(axis=0)
+    _, s, vt = np.linalg.svd(P - centre)
+    if len(P) < 3 or s[1] < 1e-9 * s[0]:
+        raise ControlError(f"{label}: the points lie on a line (or are too few): they define no circle")
+    uv = (P - centre) @ vt[:2].T
+    A = np.column_stack([2 * uv, np.ones(len(P))])
+    (u0, v0, e), *_ = np.linalg.lstsq(A, np.sum(uv ** 2, axis=1), rcond=None)
+    return np.r_[centre + u0 * vt[0] + v0 * vt[1], math.sqrt(max(e + u0 ** 2 + v0 ** 2, 0.0))]
+
+
+@dataclass
+class _Record:
+    """One condition instance before batching: generated function, unknown refs, observation."""
+    name: str
+    refs: tuple                   # ("photo"|"station"|"point"|"shape", index) per unknown block
+    value: object = None          # observed value(s) or None
+    sigma: object = None          # None: exact (a constraint)
+    rows: tuple = None            # the rows of F kept (partial control points), None: all
+    label: str = ""
+    kind: str = ""
+    components: tuple = None      # the observed components of the value (partial control points), None: all
+
+
+class _Label:
+    def __init__(self, label):
+        self.label = label
+
+
+def _n_observed(term):
+    return term.observed_size
+
+
+def _vector(value, size, label):
+    if value is None:
+        return None
+    v = np.asarray(value, dtype=float).reshape(-1)
+    if v.shape != (size,) or not np.isfinite(v).all():
+        raise BundleError(f"{label}: needs {size} finite numbers, got {value}")
+    return v
+
+
+def _sigma(value, size, label):
+    if value is None:
+        return None
+    s = np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy()
+    if not (np.isfinite(s) & (s > 0)).all():
+        raise BundleError(f"{label}: standard deviations {value} must be positive and finite")
+    return s
+
+
+def _control_point_records(item, ref):
+    value = [np.nan if v is None else float(v) for v in item.value]
+    sigmas = item.sigma if isinstance(item.sigma, (tuple, list)) else (item.sigma,) * 3
+    observed = tuple(c for c in range(3) if item.value[c] is not None and sigmas[c] is not None)
+    exact = tuple(c for c in range(3) if item.value[c] is not None and sigmas[c] is None)
+    value = np.nan_to_num(np.array(value))
+    ref = ("photo", ref[1]) if ref[0] == "station" else ref
+    name = "observed_exterior" if ref[0] == "photo" else "point_coordinates"
+    shift = 3 if ref[0] == "photo" else 0
+    full = np.r_[np.zeros(3), value] if shift else value
+    out = []
+    if observed:
+        sig = np.array([s if s is not None else 1.0 for s in sigmas], dtype=float)
+        full_sigma = np.r_[np.ones(3), sig] if shift else sig
+        known = tuple(shift + c for c in observed)          # F = X - l: row c is observation c
+        out.append(_Record(name, (ref,), full, full_sigma, known, item.name, item.kind, components=known))
+    if exact:
+        out.append(_Record(name, (ref,), full, None, tuple(shift + c for c in exact), item.name, item.kind))
+    return out
+
+
+def _batch(records):
+    """Terms from records: one per (condition, kinds of unknowns, exact or observed, rows, components)."""
+    buckets = {}
+    for rec in records:
+        key = (rec.name, tuple(r[0] for r in rec.refs), rec.sigma is None, rec.rows, rec.components)
+        buckets.setdefault(key, []).append(rec)
+    terms = []
+    for (name, kinds, exact, rows, components), recs in buckets.items():
+        spec = conditions.spec(name)
+        args, u = [], 0
+        for block, role, size in spec["blocks"]:
+            if role == "observation":
+                values = np.array([np.asarray(r.value, dtype=float) for r in recs]).reshape(len(recs), -1)
+                values = values[:, 0] if size == 1 else values
+                sigma = None if exact else np.array([np.broadcast_to(np.asarray(r.sigma, dtype=float), (size,))
+                                                     for r in recs]).reshape(values.shape)
+                args.append(adj.Observed(values, sigma, None if exact else components))
+            elif role == "constant":
+                raise ValueError(f"{name}: constant blocks are not used by control conditions")
+            else:
+                kind = kinds[u]
+                index = np.array([r.refs[u][1] for r in recs], dtype=int)
+                if kind == "station":
+                    args.append(adj.Unknown("photo", index, (3, 6)))
+                else:
+                    args.append(adj.Unknown(kind, index))
+                u += 1
+        terms.append(adj.Term(name, args, [r.label for r in recs], recs[0].kind, rows))
+    return terms
