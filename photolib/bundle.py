@@ -281,6 +281,7 @@ class Bundle:
             add(name, [a, b], item.value, item.sigma)
         elif kind in ("angle", "horizontal_angle", "vertical_angle"):
             if item.value is not None:
+                self._check_angle(item, ids)
                 add("angle", ids, item.value, item.sigma)
             if kind == "horizontal_angle":
                 pattern("horizontal_plane")
@@ -316,6 +317,29 @@ class Bundle:
         else:
             raise ControlError(f"{item.label}: kind {kind!r} is not used by the simultaneous system")
         return out
+
+    def _check_angle(self, item, ids):
+        """Refuse an angle too near 0 or pi, observed or in the approximations (see :func:`angle_band`)."""
+        band = angle_band(item.sigma)
+        hint = ("; a known angle this near 0 or pi says that the three points are on one line: give a line "
+                "condition, Eq. (44)-(46) (ControlItem('line', ...)), instead")
+        theta = float(item.value)
+        if min(theta, np.pi - theta) < band:
+            raise BundleError(f"{item.label}: the angle {theta:.6g} rad is within {band:.3g} rad of "
+                              f"{'0' if theta < np.pi / 2 else 'pi'}: the cosine-law condition Eq. (47) has lost "
+                              f"its sensitivity to it{hint}")
+        X = np.array([self._position(r) for r in ids], dtype=float)
+        if not np.isfinite(X).all():
+            return
+        u, v = X[1] - X[0], X[2] - X[0]
+        nu, nv = np.linalg.norm(u), np.linalg.norm(v)
+        if nu == 0 or nv == 0:
+            raise BundleError(f"{item.label}: two of its points coincide in the approximations{hint}")
+        current = float(np.arctan2(np.linalg.norm(np.cross(u, v)), u @ v))
+        if min(current, np.pi - current) < band:
+            raise BundleError(f"{item.label}: in the approximations its points make an angle of {current:.6g} rad, "
+                              f"within {band:.3g} rad of {'0' if current < np.pi / 2 else 'pi'} (the item says "
+                              f"{theta:.6g} rad): Eq. (47) cannot move it from there{hint}")
 
     def _reference_order(self, name, ids, centre=None):
         """The item's ids with well-conditioned reference points first (the condition set is the same).
@@ -481,6 +505,29 @@ class Bundle:
             for item in (mission.control if control is True else control):
                 b.add_control(item)
         return b
+
+
+# ----------------------------------------------------------------------------
+# angles near 0 or pi
+
+ANGLE_SIGMAS = 10.0         # an observed angle must be this many sigmas away from 0 and pi ...
+ANGLE_FLOOR = 1e-3          # ... and at least this far (radians), observed or exact
+
+
+def angle_band(sigma=None):
+    """Smallest distance (radians) of an angle from 0 and pi that the bundle accepts.
+
+    The cosine-law condition, Eq. (47), F = L12^2 + L13^2 - 2 L12 L13 cos(theta)
+    - L23^2, feels the angle through dF/dtheta = 2 L12 L13 sin(theta): at 0
+    or pi it loses its sensitivity and A Q A^T vanishes (about 1e-38 at
+    theta = pi in floating point, never exactly 0), so the adjustment fails
+    later with a misleading singular datum.  Within ANGLE_SIGMAS sigmas of 0
+    or pi the observation cannot tell the apex from a point on the line
+    (its own error spans the turning point), and below ANGLE_FLOOR (1 mrad;
+    sin(theta) ~ 1e-3, a condition number of the weight about 1e6 against a
+    right angle) even an exact angle is too weakly conditioned.
+    """
+    return max(ANGLE_FLOOR, ANGLE_SIGMAS * sigma) if sigma is not None else ANGLE_FLOOR
 
 
 # ----------------------------------------------------------------------------

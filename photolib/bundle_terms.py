@@ -117,13 +117,18 @@ def _control_point_records(item, ref):
 
 
 def _batch(records):
-    """Terms from records: one per (condition, kinds of unknowns, exact or observed, rows, components)."""
+    """Terms from records: one per (condition, kinds of unknowns, exact or observed, rows, components, kind).
+
+    The control kind is part of the key: an angle of a horizontal_angle item
+    and a general angle are the same condition, Eq. (47), but the term's
+    ``kind`` names them in the statistics.
+    """
     buckets = {}
     for rec in records:
-        key = (rec.name, tuple(r[0] for r in rec.refs), rec.sigma is None, rec.rows, rec.components)
+        key = (rec.name, tuple(r[0] for r in rec.refs), rec.sigma is None, rec.rows, rec.components, rec.kind)
         buckets.setdefault(key, []).append(rec)
     terms = []
-    for (name, kinds, exact, rows, components), recs in buckets.items():
+    for (name, kinds, exact, rows, components, _), recs in buckets.items():
         spec = conditions.spec(name)
         args, u = [], 0
         for block, role, size in spec["blocks"]:

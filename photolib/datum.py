@@ -331,20 +331,35 @@ class InnerConstraints:
     ``points`` None: every object point; otherwise the points to use (ids for
     :meth:`photolib.bundle.Bundle.adjust`, indices for the engine).
     After the adjustment ``analyses`` holds the analysis of every iteration.
+
+    The rows are relative, G_sel^T dx = 0 with G at the current
+    approximations, and they stay consistent across iterations: the number
+    of free transformations is taken from the last *decisive* analysis
+    (:attr:`DatumAnalysis.decisive`).  An analysis that is not decisive (a
+    damped step leaves the constraints far from satisfied, the tolerance
+    loose) would let a weakly fixed transformation -- the scale given by an
+    observed radius -- look free, and holding it then, and releasing it at
+    the next iteration, makes the adjustment alternate without converging;
+    such an iteration constrains the same number of directions, the weakest
+    of its own analysis.
     """
     method = "inner constraints"
 
     def __init__(self, points=None):
         self.points = None if points is None else list(points)
         self.analyses = []
+        self.defect = None                # of the last decisive analysis
 
     def rows(self, lin, iteration):
         analysis = analyse(lin)
         self.analyses.append(analysis)
-        if analysis.defect == 0:
+        if analysis.decisive or self.defect is None:
+            self.defect = analysis.defect
+        if self.defect == 0:
             return []
+        basis = analysis.vectors[:, :self.defect]           # the weakest directions (ascending)
         points = None if self.points is None else np.asarray(self.points, dtype=int)
-        return _inner_rows(lin, analysis.free_basis, "inner constraints", points)
+        return _inner_rows(lin, basis, "inner constraints", points)
 
 
 @dataclass

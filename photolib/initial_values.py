@@ -112,12 +112,39 @@ def _sequential_orientation(bundle, model, exteriors, up, report):
     lookup = {**model, **cameras}
     ratios = [item.value / np.linalg.norm(parameters[0] * np.subtract(lookup[item.points[0]], lookup[item.points[1]]))
               for item in items if item.kind == "distance"]
+    ratios += _radius_ratios(items, lookup, parameters[0])
     if ratios and abs(np.median(ratios) - 1.0) > 1e-6:
         parameters[0] *= float(np.median(ratios))
         parameters[4:7] *= float(np.median(ratios))
         report["scale_from_distances"] = float(np.median(ratios))
     report["parameters"] = parameters
     return lambda x: parameters[0] * np.asarray(x, float) @ R.T + parameters[4:7]
+
+
+def _radius_ratios(items, lookup, scale):
+    """Eq. (2) with known radii: value / radius fitted to the model points of each valued sphere or circle.
+
+    A radius fixes the scale only (not the attitude nor the position), so
+    the sequential orientation skips it; the ratio still brings a model of
+    unit base near the true size, which the bundle could not reach from far
+    (the sphere conditions, Eq. (50), are far from linear in a large scale
+    change).
+    """
+    from .bundle_terms import fit_circle, fit_sphere
+    from .control import ControlError
+    out = []
+    for item in items:
+        if item.kind not in ("sphere", "circle") or item.value is None:
+            continue
+        X = scale * np.array([lookup[p] for p in item.points], dtype=float)
+        try:
+            shape = fit_sphere(X, item.name) if item.kind == "sphere" else fit_circle(X, item.name)
+        except ControlError:
+            continue
+        radius = np.sqrt(shape[:3] @ shape[:3] + shape[3]) if item.kind == "sphere" else shape[3]
+        if np.isfinite(radius) and radius > 0:
+            out.append(item.value / radius)
+    return out
 
 
 def _absolute_orientation(model, cameras, items, up, report):

@@ -13,8 +13,13 @@ from .datum import TRANSFORMATIONS
 __all__ = ["plot_datum_table", "plot_redundancy_numbers", "plot_w_tests", "plot_plan", "KIND_COLOURS"]
 
 KIND_COLOURS = {"photo coordinates": "tab:blue", "distance": "tab:red", "angle": "tab:green",
+                "horizontal_angle": "mediumseagreen", "vertical_angle": "darkgreen",
                 "sphere": "tab:purple", "circle": "tab:brown", "control_point": "tab:orange",
-                "approximate point": "tab:grey", "approximate photo": "tab:olive"}
+                "approximate point": "tab:grey", "approximate photo": "tab:olive",
+                # constraints (exact, no residuals) have colours too, for plots of all kinds
+                "vertical_plane": "tab:cyan", "horizontal_plane": "lightseagreen", "plane": "steelblue",
+                "vertical_line": "tab:pink", "horizontal_line": "hotpink", "line": "palevioletred",
+                "minimal constraint": "black"}
 
 
 def _axes(ax, size=(8.0, 5.0)):

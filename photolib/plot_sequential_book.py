@@ -18,7 +18,6 @@ import numpy as np
 from matplotlib import ticker
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from .control import ControlItem
 
 __all__ = ["BookError", "DISTANCE_COLOURS", "distance_kind", "extend_plane", "plot_known_distances",
            "plot_scale_estimates", "plot_precision_curves", "plot_redundancy", "plot_point_residuals",
@@ -202,8 +201,8 @@ def plot_redundancy(curves, ax=None, xlabel="points per control item"):
 
     ``curves`` maps a legend to (counts, solver redundancies, formula
     redundancies), three equal-length sequences.  A series whose markers
-    would hide an earlier one's (the same numbers) is drawn shifted by a
-    tenth of a count to the right.  Returns the axes.
+    would hide some of an earlier one's (the same numbers) is drawn shifted
+    by a tenth of a count to the right.  Returns the axes.
     """
     ax = _axes(ax, (6.0, 4.5))
     markers = "osD^v<>"
@@ -212,9 +211,9 @@ def plot_redundancy(curves, ax=None, xlabel="points per control item"):
         n, solved, formula = (np.asarray(v, dtype=float) for v in (n, solved, formula))
         if not (n.shape == solved.shape == formula.shape):
             raise BookError(f"plot_redundancy: series {name!r} has unequal lengths")
-        shift = 0.1 * sum(1 for m, s in drawn if m.shape == n.shape and np.array_equal(m, n)
-                          and np.array_equal(s, solved))
-        drawn.append((n, solved))
+        points = set(zip(n.tolist(), solved.tolist()))
+        shift = 0.1 * sum(1 for earlier in drawn if earlier & points)
+        drawn.append(points)
         colour = f"C{k}"
         ax.plot(n + shift, formula, color=colour, lw=1.2, alpha=0.7)
         ax.plot(n + shift, solved, markers[k % len(markers)], color=colour, ms=6, mfc="none", mew=1.5,

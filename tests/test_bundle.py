@@ -338,3 +338,84 @@ def test_initial_values_fall_back_to_the_model_when_the_orientation_is_unusable(
     assert abs(base - 1.0) < 1e-9                              # the relative orientation's unit base
     r = b.adjust(statistics=False)
     assert r.converged and r.datum.defect == 5
+
+
+# ---------------------------------------------------------------------------- angles near 0 or pi, subset datum
+
+
+def test_an_angle_near_pi_is_refused_before_solving_and_named():
+    """Eq. (47) loses dF/dtheta = 2 L12 L13 sin(theta) at pi: refused with the item's name, not a datum error."""
+    from photolib.bundle import angle_band
+    m = simulate_mission(25, n_photos=4, n_points=40)
+    straight = ("strut_2", "strut_1", "strut_3")             # apex on the strut: the true angle is pi
+    observed = ControlItem("angle", straight, value=np.pi - 1e-3, sigma=1e-4, name="straight strut")
+    with pytest.raises(BundleError, match=r"straight strut.*3\.1405.*rad of pi.*line condition"):
+        _bundle_with(m, [observed]).adjust(statistics=False)
+    valued = ControlItem("angle", straight, value=np.pi / 2, sigma=1e-3, name="strut at right angle")
+    with pytest.raises(BundleError, match=r"strut at right angle.*approximations.*3\.14.*1\.5708.*line condition"):
+        _bundle_with(m, [valued]).adjust(statistics=False)
+    near = ControlItem("angle", ("strut_1", "strut_3", "deck_1"), value=np.pi - 5e-3, sigma=1e-3, name="near pi")
+    with pytest.raises(BundleError, match=r"near pi.*3\.13659.*within 0\.01 rad of pi.*Eq\. \(44\)-\(46\)"):
+        _bundle_with(m, [near]).build()
+    small = ControlItem("angle", ("strut_1", "strut_3", "deck_1"), value=5e-4, name="exact small")
+    with pytest.raises(BundleError, match=r"exact small.*within 0\.001 rad of 0"):
+        _bundle_with(m, [small]).build()
+    assert angle_band(1e-3) == pytest.approx(1e-2) and angle_band(None) == pytest.approx(1e-3)
+    strut = next(c for c in m.control if c.name == "strut angle")           # 1.91 rad: accepted
+    assert _bundle_with(m, [strut]).adjust(statistics=False).converged
+
+
+def _shape_bundle(m):
+    items = [c for c in m.control if c.kind in ("sphere", "circle")]
+    b = Bundle.from_mission(m, control=items)
+    b.initial_values()
+    return b, items
+
+
+def test_inner_constraints_on_a_subset_converge_from_the_papers_initial_values():
+    m = simulate_mission(25, n_photos=4, n_points=40)
+    reference = Bundle.from_mission(m, control=[c for c in m.control if c.kind in ("sphere", "circle")],
+                                    approximations="truth").adjust(statistics=False)
+    for subset in ("crater rim", "boulder of unknown radius"):
+        b, items = _shape_bundle(m)
+        ids = next(c.points for c in items if c.name == subset)
+        r = b.adjust(datum=datum.InnerConstraints(points=list(ids)), statistics=False)
+        assert r.converged and len(r.history) <= 10, (subset, len(r.history))
+        assert abs(r.sigma0 - reference.sigma0) < 1e-8
+        rows = [h["datum_rows"] for h in r.history]
+        assert rows[-1] == 6 and r.datum.defect == 6           # the observed radius fixes the scale
+        # the inner constraints hold the subset's centroid where the start put it
+        start = np.mean([b.points[q]["approximate"] for q in ids], axis=0)
+        end = np.mean([r.points[q] for q in ids], axis=0)
+        assert np.abs(end - start).max() < 0.05
+
+
+def test_inner_constraint_rows_follow_the_last_decisive_analysis(monkeypatch):
+    """An analysis that is not decisive does not change the number of datum rows."""
+    m = simulate_mission(25, n_photos=4, n_points=40)
+    items = [c for c in m.control if c.kind in ("sphere", "circle")]
+    params, terms, _ = Bundle.from_mission(m, control=items, approximations="truth").build()
+    strategy = datum.InnerConstraints()
+    layout = Layout(params, terms)
+    from photolib import adjustment as adj
+    lin = adj.linearize(params, layout, adj.zero_residuals(layout.terms))
+    first = strategy.rows(lin, 1)
+    decisive = datum.analyse(lin).decisive
+    real = datum.analyse
+    loose = real(lin, strict=1.0)                # a loose tolerance: all seven look free, not decisive
+    assert loose.defect == 7 and not loose.decisive
+    monkeypatch.setattr(datum, "analyse", lambda lin_, **kw: real(lin_, strict=1.0))
+    again = strategy.rows(lin, 2)
+    assert decisive and sum(g.n_rows for g in first) == sum(g.n_rows for g in again) == 6
+    assert datum.InnerConstraints().rows(lin, 1)[0].n_rows == 7       # no decisive analysis yet: as it says
+
+
+def test_angle_statistics_report_each_kind():
+    m = simulate_mission(25, n_photos=4, n_points=40)
+    items = [c for c in m.control if c.kind in ("angle", "horizontal_angle")]
+    r = _bundle_with(m, items).adjust()
+    kinds = {o.kind: list(o.labels) for o in r.statistics.observations}
+    assert kinds["angle"] == ["strut angle"] and kinds["horizontal_angle"] == ["marker angle"]
+    from photolib.plot_bundle import KIND_COLOURS
+    from photolib.control import KINDS
+    assert all(k in KIND_COLOURS for k in KINDS + ("photo coordinates",))
