@@ -65,6 +65,7 @@ import numpy as np
 from .control import ControlError, ControlItem
 from .determinability import Determinability, analyse, build_conditions, rank_analysis
 from .generated.sequential import absolute_control
+from .geometry import umeyama_rotation
 from .rotation import opk_from_matrix, rotation_kappa, rotation_opk, rotation_omega, rotation_phi
 from .sequential import (AdjustmentError, Chain, Observations, _check_angle, _points, _solve_normal,
                          _weight_of_conditions, _wrap, assemble, circle_fit, gauss_helmert, independent_rows,
@@ -189,14 +190,17 @@ def validate_items(lookup, items, sigma=None):
 
 
 def similarity_from_points(x, X):
-    """Closed-form (s, R, C) with X = s R x + C from >= 3 non-collinear point pairs (SVD, Umeyama 1991)."""
+    """Closed-form (s, R, C) with X = s R x + C from >= 3 non-collinear point pairs (SVD, Umeyama 1991).
+
+    :func:`photolib.geometry.best_similarity` up to rounding: the rotation is
+    taken as that of the inverse fit (X onto x), transposed -- the same
+    rotation, from the same SVD as this function always used, so that its
+    numbers do not change in the last digit.
+    """
     x, X = np.asarray(x, float), np.asarray(X, float)
-    mx, mX = x.mean(axis=0), X.mean(axis=0)
-    H = (x - mx).T @ (X - mX)
-    U, S, Vt = np.linalg.svd(H)
-    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
-    R = Vt.T @ D @ U.T
-    s = float(np.trace(np.diag(S) @ D) / np.sum((x - mx) ** 2))
+    inverse, trace, mX, mx = umeyama_rotation(X, x)
+    R = np.ascontiguousarray(inverse.T)
+    s = float(trace / np.sum((x - mx) ** 2))
     return s, R, mX - s * R @ mx
 
 

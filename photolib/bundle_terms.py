@@ -9,11 +9,10 @@ algebraic fits :func:`fit_sphere` (Eq. (50)) and :func:`fit_circle`
 (Eq. (53)).
 """
 from dataclasses import dataclass
-import math
 
 import numpy as np
 
-from . import conditions
+from . import conditions, geometry
 from . import terms as adj
 from .control import ControlError
 
@@ -32,27 +31,29 @@ class BundleError(adj.InputError):
 
 
 def fit_sphere(points, label="sphere"):
-    """(a, b, c, d) of Eq. (50) by linear least squares: X^2+Y^2+Z^2 = 2aX + 2bY + 2cZ + d."""
+    """(a, b, c, d) of Eq. (50) by linear least squares: X^2+Y^2+Z^2 = 2aX + 2bY + 2cZ + d.
+
+    Solved in the given coordinates (:func:`photolib.geometry.fit_sphere` with
+    ``normalise=False``); at least four points, not on a plane.
+    """
     P = np.asarray(points, dtype=float)
-    A = np.column_stack([2 * P, np.ones(len(P))])
     s = np.linalg.svd(P - P.mean(axis=0), compute_uv=False) if len(P) >= 3 else np.zeros(3)
     if len(P) < 4 or s[2] < 1e-9 * s[0]:
         raise ControlError(f"{label}: the points lie on a plane (or are too few): they define no sphere")
-    x, *_ = np.linalg.lstsq(A, np.sum(P ** 2, axis=1), rcond=None)
-    return x
+    return geometry.fit_sphere(P, normalise=False).coefficients
 
 
 def fit_circle(points, label="circle"):
-    """(X0, Y0, Z0, R) of Eq. (53): plane by SVD, then the algebraic circle fit in that plane."""
+    """(X0, Y0, Z0, R) of Eq. (53): plane by SVD, then the algebraic circle fit in that plane.
+
+    :func:`photolib.geometry.fit_circle`; at least three points, not on a line.
+    """
     P = np.asarray(points, dtype=float)
-    centre = P.mean(axis=0)
-    _, s, vt = np.linalg.svd(P - centre)
+    s = geometry.principal_axes(P).singular_values
     if len(P) < 3 or s[1] < 1e-9 * s[0]:
         raise ControlError(f"{label}: the points lie on a line (or are too few): they define no circle")
-    uv = (P - centre) @ vt[:2].T
-    A = np.column_stack([2 * uv, np.ones(len(P))])
-    (u0, v0, e), *_ = np.linalg.lstsq(A, np.sum(uv ** 2, axis=1), rcond=None)
-    return np.r_[centre + u0 * vt[0] + v0 * vt[1], math.sqrt(max(e + u0 ** 2 + v0 ** 2, 0.0))]
+    circle = geometry.fit_circle(P)
+    return np.r_[circle.centre, circle.radius]
 
 
 @dataclass

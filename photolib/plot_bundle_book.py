@@ -10,12 +10,11 @@ Every plot function draws on the axes given (or on new ones) and returns the
 axes; nothing here changes global matplotlib settings.  Figures are saved
 with :func:`photolib.plotting.save_figure`.
 """
-from typing import NamedTuple
-
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Ellipse
 
+from .geometry import Similarity, best_similarity
 from .mission import FOCAL_LENGTH, FRAME, PRINCIPAL_POINT, SIGMA_PHOTO, look_at
 from .orientation import project, rotation_matrices
 
@@ -40,16 +39,6 @@ def _axes(ax, size=(8.0, 5.0)):
 # the best similarity X ~ s R x + t
 
 
-class Similarity(NamedTuple):
-    """X = s R x + t of Eq. (1); :meth:`apply` takes points as the rows of an (n, 3) array."""
-    scale: float
-    rotation: np.ndarray
-    translation: np.ndarray
-
-    def apply(self, x):
-        return self.scale * np.asarray(x, dtype=float) @ self.rotation.T + self.translation
-
-
 def similarity_fit(x, X, scale=True):
     """The similarity (or, with ``scale=False``, the rigid motion) that takes x (n, 3) closest to X.
 
@@ -59,12 +48,9 @@ def similarity_fit(x, X, scale=True):
     x, X = np.asarray(x, dtype=float), np.asarray(X, dtype=float)
     if x.shape != X.shape or x.ndim != 2 or x.shape[1] != 3 or len(x) < 3:
         raise BookError(f"similarity_fit: needs two (n, 3) arrays of the same shape, n >= 3; got {x.shape}, {X.shape}")
-    mx, mX = x.mean(axis=0), X.mean(axis=0)
-    U, S, Vt = np.linalg.svd((X - mX).T @ (x - mx))
-    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))])
-    R = U @ D @ Vt
-    s = float(np.trace(np.diag(S) @ D) / np.sum((x - mx) ** 2)) if scale else 1.0
-    return Similarity(s, R, mX - s * mx @ R.T)
+    if not (np.isfinite(x).all() and np.isfinite(X).all()):
+        raise BookError("similarity_fit: the points have non-finite coordinates")
+    return best_similarity(x, X, scale)
 
 
 # ----------------------------------------------------------------------------

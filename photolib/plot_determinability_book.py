@@ -16,6 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
+from .geometry import fit_line
 from .rotation import rotation_kappa
 
 __all__ = ["BookError", "PARAMETER_SYMBOLS", "STATUS_COLOURS", "fixed_subspace", "subspace_gap",
@@ -77,7 +78,7 @@ def subspace_gap(A, B):
 def _ordered_along_line(P):
     """Points (n, 3) ordered along their main direction (for drawing a polyline)."""
     c = P - P.mean(axis=0)
-    direction = np.linalg.svd(c)[2][0] if len(P) > 1 else np.zeros(3)
+    direction = fit_line(P).direction if len(P) > 1 else np.zeros(3)
     return P[np.argsort(c @ direction)]
 
 

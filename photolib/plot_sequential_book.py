@@ -18,6 +18,8 @@ import numpy as np
 from matplotlib import ticker
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
+from .geometry import principal_axes
+
 
 __all__ = ["BookError", "DISTANCE_COLOURS", "distance_kind", "extend_plane", "plot_known_distances",
            "plot_scale_estimates", "plot_precision_curves", "plot_redundancy", "plot_point_residuals",
@@ -49,8 +51,7 @@ def distance_kind(item, camera_ids):
 
 def _in_plane_basis(P):
     """Centroid, two in-plane unit vectors and the unit normal of points P (n, 3) (SVD)."""
-    centre = P.mean(axis=0)
-    _, sv, Vt = np.linalg.svd(P - centre)
+    centre, sv, Vt = principal_axes(P)
     if len(P) < 3 or sv[1] <= 1e-9 * sv[0]:
         raise BookError("the points do not span a plane")
     return centre, Vt[0], Vt[1], Vt[2]

@@ -25,9 +25,9 @@ Model coordinates are the observations (Gauss-Helmert model): a condition
 F(parameters, model coordinates) = 0 is linearized A v + B dx + w = 0 with
 A = dF/d(observations) and B = dF/d(parameters) taken from the generated
 Jacobians, and solved with the weight (A Q A^T)^-1 of the conditions
-(:func:`gauss_helmert`).  The unique case (as many conditions as unknowns)
-is solved in closed form; the closed form is the initial value of the
-iterations when there is redundancy.
+(:func:`photolib.sequential_adjustment.gauss_helmert`).  The unique case
+(as many conditions as unknowns) is solved in closed form; the closed form
+is the initial value of the iterations when there is redundancy.
 
 Standard deviations are *a priori* (from the model-coordinate sigma) when a
 sigma is known (argument ``sigma`` or ``StereoModel.sigma > 0``), otherwise
@@ -48,10 +48,14 @@ import math
 
 import numpy as np
 
-from . import conditions
+from . import conditions, geometry
 from .control import ControlError, ControlItem
-from .generated.sequential import absolute_control
 from .rotation import rotation_about_line, rotation_kappa, rotation_omega, rotation_opk, rotation_phi
+# the Gauss-Helmert engine, re-exported here (photolib.absolute_orientation and
+# photolib.determinability import it, with _point, _solve_normal and _weight_of_conditions, from here)
+from .sequential_adjustment import (Adjustment, AdjustmentError, Chain, NotDeterminedError,  # noqa: F401
+                                    Observations, Term, _point, _solve_normal, _weight_of_conditions,
+                                    assemble, gauss_helmert, independent_rows)
 
 __all__ = [
     "PARAMETERS", "AdjustmentError", "NotDeterminedError", "Observations", "Chain", "Term",
@@ -65,14 +69,6 @@ __all__ = [
 
 PARAMETERS = ("s", "omega", "phi", "kappa", "Cx", "Cy", "Cz")
 UP = np.array([0.0, 0.0, 1.0])
-
-
-class AdjustmentError(ControlError):
-    """A least-squares problem that cannot be solved as posed (names the control involved)."""
-
-
-class NotDeterminedError(AdjustmentError):
-    """The control does not determine the parameters asked for (singular normal equations)."""
 
 
 # --------------------------------------------------------------------------- coordinates
@@ -94,15 +90,6 @@ def model_coordinates(model, sigma=None):
     return lookup, (float(sigma) if sigma else None), set(cameras)
 
 
-def _point(lookup, pid, item):
-    if pid not in lookup:
-        raise ControlError(f"{item.label}: unknown point id {pid!r} (not in the model)")
-    xyz = np.asarray(lookup[pid], dtype=float)
-    if xyz.shape != (3,) or not np.all(np.isfinite(xyz)):
-        raise ControlError(f"{item.label}: point {pid!r} has non-finite or malformed coordinates {lookup[pid]}")
-    return xyz
-
-
 def _points(lookup, item, ids=None):
     return np.array([_point(lookup, pid, item) for pid in (item.points if ids is None else ids)])
 
@@ -120,57 +107,56 @@ def _require(item, kinds, min_points=None):
 # --------------------------------------------------------------------------- geometry (closed forms)
 
 def plane_fit(P, item, sigma=None):
-    """Unit normal of the plane through points P (n, 3), and its angular noise.
+    """Unit normal of the plane through points P (n, 3), and its angular noise (geometry.fit_plane).
 
     The normal is the smallest singular vector of the centred points (for
     three points the exact plane through them).  Raises ControlError when the
     points are coincident or collinear (within the noise when sigma is known).
     """
-    c = P - P.mean(axis=0)
-    _, sv, Vt = np.linalg.svd(c)
+    fit = geometry.fit_plane(P)
+    sv = fit.singular_values
     tol = max(1e-9 * sv[0], 3.0 * (sigma or 0.0) * math.sqrt(len(P)))
     if sv[0] <= tol:
         raise ControlError(f"{item.label}: the points coincide and define no plane")
     if sv[1] <= tol:
         raise ControlError(f"{item.label}: the points are collinear and do not define a plane")
     noise = (sigma or 0.0) / sv[1]
-    return Vt[2], noise
+    return fit.normal, noise
 
 
 def line_fit(P, item, sigma=None):
-    """Unit direction of the line through points P (n, 3), and its angular noise."""
-    c = P - P.mean(axis=0)
-    _, sv, Vt = np.linalg.svd(c)
+    """Unit direction of the line through points P (n, 3), and its angular noise (geometry.fit_line)."""
+    fit = geometry.fit_line(P)
+    sv = fit.singular_values
     tol = max(1e-12 * np.abs(P).max(initial=1.0), 3.0 * (sigma or 0.0) * math.sqrt(len(P)))
     if sv[0] <= tol:
         raise ControlError(f"{item.label}: the points coincide and do not define a line")
-    return Vt[0], (sigma or 0.0) / sv[0]
+    return fit.direction, (sigma or 0.0) / sv[0]
 
 
 def sphere_fit(P, item):
-    """Centre and radius of the sphere through P (algebraic fit of Eq. (50))."""
-    m, scale = P.mean(axis=0), np.abs(P - P.mean(axis=0)).max()
-    if scale == 0:
-        raise ControlError(f"{item.label}: the points coincide and define no sphere")
-    Q = (P - m) / scale
-    D = np.column_stack([2 * Q, np.ones(len(Q))])
-    sv = np.linalg.svd(D, compute_uv=False)
-    if sv[-1] <= 1e-9 * sv[0]:
-        raise ControlError(f"{item.label}: the points lie on a plane and define no sphere")
-    abcd = np.linalg.lstsq(D, (Q * Q).sum(axis=1), rcond=None)[0]
-    radius = math.sqrt(max(abcd[3] + abcd[:3] @ abcd[:3], 0.0))
-    return m + scale * abcd[:3], scale * radius
+    """Centre and radius of the sphere through P (algebraic fit of Eq. (50), geometry.fit_sphere)."""
+    try:
+        fit = geometry.fit_sphere(P)
+    except geometry.GeometryError as error:
+        raise ControlError(f"{item.label}: {error}") from None
+    return fit.centre, fit.radius
 
 
 def circle_fit(P, item, sigma=None):
-    """Centre, radius and normal of the circle through P (plane fit, then algebraic circle)."""
+    """Centre, radius and normal of the circle through P (plane fit, then algebraic circle).
+
+    The in-plane frame is right-handed, (e1, normal x e1, normal), where
+    :func:`photolib.geometry.fit_circle` takes the first two principal axes:
+    the same circle up to rounding; kept so that the sequential system's
+    numbers do not change in the last digit.
+    """
     normal, _ = plane_fit(P, item, sigma)
-    m = P.mean(axis=0)
-    e1 = np.linalg.svd(P - m)[2][0]
+    m, _, axes = geometry.principal_axes(P)
+    e1 = axes[0]
     e2 = np.cross(normal, e1)
     uv = np.column_stack([(P - m) @ e1, (P - m) @ e2])
-    D = np.column_stack([2 * uv, np.ones(len(uv))])
-    abc = np.linalg.lstsq(D, (uv * uv).sum(axis=1), rcond=None)[0]
+    abc = geometry.circle_in_plane(uv)
     radius = math.sqrt(max(abc[2] + abc[:2] @ abc[:2], 0.0))
     return m + abc[0] * e1 + abc[1] * e2, radius, normal
 
@@ -209,323 +195,6 @@ def _parallel_angles(n, axis):
 
 def _wrap(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-# --------------------------------------------------------------------------- the adjustment
-
-class Observations:
-    """The observation vector l of a Gauss-Helmert adjustment: model coordinates and observed values.
-
-    Model coordinates get the variance sigma^2 (1 when sigma is unknown);
-    observed scalar values (a known distance, angle or radius) get their
-    item's sigma^2, or 0 when the value is exact.
-    """
-
-    def __init__(self, lookup, sigma=None, camera_ids=()):
-        self.lookup, self.sigma, self.camera_ids = lookup, sigma, set(camera_ids)
-        self._values, self._variances, self.labels, self._points = [], [], [], {}
-
-    def point(self, pid, item):
-        """Indices (3,) of a point's (or camera station's) model coordinates."""
-        if pid not in self._points:
-            xyz = _point(self.lookup, pid, item)
-            start = len(self._values)
-            self._values += list(xyz)
-            self._variances += [(self.sigma or 1.0) ** 2] * 3
-            self.labels += [(pid, c) for c in "xyz"]
-            self._points[pid] = np.arange(start, start + 3)
-        return self._points[pid]
-
-    def points(self, ids, item):
-        return np.array([self.point(pid, item) for pid in ids])
-
-    def scalar(self, label, value, sigma):
-        self._values.append(float(value))
-        self._variances.append(0.0 if sigma is None else float(sigma) ** 2)
-        self.labels.append((label, "value"))
-        return len(self._values) - 1
-
-    @property
-    def values(self):
-        return np.array(self._values)
-
-    @property
-    def variances(self):
-        return np.array(self._variances)
-
-    @property
-    def point_ids(self):
-        return list(self._points)
-
-    def residuals(self, v):
-        """Residuals by point id (3,) and by observed value label."""
-        out = {pid: v[idx] for pid, idx in self._points.items()}
-        out.update({lab: float(v[k]) for k, (lab, c) in enumerate(self.labels) if c == "value"})
-        return out
-
-
-class Chain:
-    """Object coordinates X = s R x + C of model points by Eq. (1) (generated absolute_control).
-
-    ``sources`` gives each of the seven orientation entries as ("x", column
-    of the parameter vector) or ("c", constant value); the Jacobians of a
-    condition written in object space follow by the chain rule
-    dF/dx = dF/dX dX/dx, dF/dparameters = dF/dX dX/dorientation.
-    """
-
-    def __init__(self, sources):
-        self.sources = list(sources)
-
-    @classmethod
-    def full(cls, first=0):
-        return cls([("x", first + k) for k in range(7)])
-
-    def orientation(self, x):
-        return np.array([x[c] if kind == "x" else c for kind, c in self.sources])
-
-    def apply(self, x, model, n_params):
-        F, J = absolute_control(self.orientation(x), model, np.zeros(3))
-        dX_dx = np.zeros(F.shape + (n_params,))
-        for k, (kind, c) in enumerate(self.sources):
-            if kind == "x":
-                dX_dx[..., c] += J["orientation"][..., k]
-        return F, dX_dx, J["model_point"]
-
-
-class Term:
-    """One generated condition function written for every instance of one control item.
-
-    ``blocks`` maps each block name of the generated function to its source:
-    ("points", index array (N, 3) into the observations), ("vector",
-    [("x", col) | ("l", index) | ("c", value), ...]) one source per
-    component, or ("const", array).  ``rows`` keeps some rows only;
-    ``chain`` maps the point blocks to object space by Eq. (1).
-    """
-
-    def __init__(self, name, item, blocks, rows=None, chain=None):
-        self.name, self.item, self.blocks, self.rows, self.chain = name, item, blocks, rows, chain
-        self.spec = conditions.spec(name)
-
-    def evaluate(self, x, l):
-        """(F (N, r), dF/dx (N, r, u), dF/dl (N, r, K), l indices (N, K))."""
-        u, args, chained = len(x), [], {}
-        for bname, role, size in self.spec["blocks"]:
-            kind, src = self.blocks[bname]
-            if kind == "points":
-                model = l[src]
-                if self.chain is not None:
-                    X, dX_dx, dX_dm = self.chain.apply(x, model, u)
-                    chained[bname] = (dX_dx, dX_dm)
-                    model = X
-                args.append(model)
-            elif kind == "vector":
-                vals = np.array([x[c] if k == "x" else l[c] if k == "l" else c for k, c in src], dtype=float)
-                args.append(vals if size > 1 else vals[0])
-            else:
-                args.append(np.asarray(src, dtype=float))
-        with np.errstate(all="ignore"):       # degenerate geometry gives non-finite values, checked by the caller
-            F, J = conditions.evaluate(self.name, *args)
-        if F.ndim == 1:
-            F, J = F[None], {k: v[None] for k, v in J.items()}
-        if self.rows is not None:
-            F, J = F[:, self.rows], {k: v[:, self.rows] for k, v in J.items()}
-        N, r = F.shape
-        dF_dx, dF_dl, index = np.zeros((N, r, u)), [], []
-        for bname, role, size in self.spec["blocks"]:
-            kind, src = self.blocks[bname]
-            if kind == "points":
-                Jb = J[bname]
-                if bname in chained:
-                    dX_dx, dX_dm = chained[bname]
-                    dF_dx += np.einsum("nrk,nku->nru", Jb, dX_dx)
-                    Jb = np.einsum("nrk,nkm->nrm", Jb, dX_dm)
-                dF_dl.append(np.broadcast_to(Jb, (N, r, 3)))
-                index.append(np.broadcast_to(src, (N, 3)))
-            elif kind == "vector":
-                Jb = J[bname]
-                for k, (what, c) in enumerate(src):
-                    if what == "x":
-                        dF_dx[..., c] += Jb[..., k]
-                    elif what == "l":
-                        dF_dl.append(np.broadcast_to(Jb[..., k:k + 1], (N, r, 1)))
-                        index.append(np.full((N, 1), c))
-        if not dF_dl:
-            return F, dF_dx, np.zeros((N, r, 0)), np.zeros((N, 0), int)
-        return F, dF_dx, np.concatenate(dF_dl, axis=2), np.concatenate(index, axis=1).astype(int)
-
-
-def assemble(terms, x, l, rows=None):
-    """Misclosures F (m,), A = dF/dl (m, n), B = dF/dx (m, u) and the item of each row.
-
-    ``rows`` (bool mask over all rows) keeps a subset of the conditions.
-    """
-    Fs, Bs, rows_A, cols_A, vals_A, items = [], [], [], [], [], []
-    m = 0
-    for term in terms:
-        F, Jx, Jl, idx = term.evaluate(x, l)
-        N, r = F.shape
-        Fs.append(F.reshape(-1))
-        Bs.append(Jx.reshape(N * r, len(x)))
-        row_index = (m + np.arange(N * r)).reshape(N, r)
-        rows_A.append(np.broadcast_to(row_index[:, :, None], Jl.shape).reshape(-1))
-        cols_A.append(np.broadcast_to(idx[:, None, :], Jl.shape).reshape(-1))
-        vals_A.append(Jl.reshape(-1))
-        items += [term.item] * (N * r)
-        m += N * r
-    A = np.zeros((m, len(l)))
-    if m:
-        np.add.at(A, (np.concatenate(rows_A), np.concatenate(cols_A)), np.concatenate(vals_A))
-    F = np.concatenate(Fs) if Fs else np.zeros(0)
-    B = np.vstack(Bs) if Bs else np.zeros((0, len(x)))
-    if rows is not None:
-        keep = np.flatnonzero(rows)
-        return F[keep], A[keep], B[keep], [items[k] for k in keep]
-    return F, A, B, items
-
-
-def independent_rows(A, variances, tol=1e-9):
-    """Bool mask keeping each condition unless it repeats a combination of the earlier ones.
-
-    Rows of A Q^(1/2) are tested in order (Gram-Schmidt): a row whose part
-    orthogonal to the kept rows is below ``tol`` of its length is dropped.
-    """
-    W = A * np.sqrt(variances)
-    keep = np.zeros(len(W), bool)
-    basis = []
-    for r, row in enumerate(W):
-        norm = np.linalg.norm(row)
-        rest = row.copy()
-        for b in basis:
-            rest -= (b @ rest) * b
-        if norm > 0 and np.linalg.norm(rest) > tol * norm:
-            basis.append(rest / np.linalg.norm(rest))
-            keep[r] = True
-    return keep
-
-
-@dataclass
-class Adjustment:
-    """Outcome of :func:`gauss_helmert`."""
-    parameters: np.ndarray       # (u,) estimates (held entries at their given values)
-    covariance: np.ndarray       # (u, u) covariance of the estimates (zero rows for held ones)
-    residuals: np.ndarray        # (n,) v, adjusted observations l + v
-    misclosure: float            # largest |F| at the solution
-    redundancy: int              # conditions minus estimated (determined) parameters
-    vpv: float                   # v^T P v
-    sigma0: float                # a posteriori sqrt(vpv / redundancy), nan when redundancy = 0
-    iterations: int
-    normal_matrix: np.ndarray    # B^T (A Q A^T)^-1 B of the estimated parameters
-    condition_number: float      # of the normal matrix after unit-diagonal scaling
-    solved: np.ndarray           # (u,) bool: estimated (True) or held (False)
-    conditions: int
-
-
-def _names_of(rows, items):
-    names = list(dict.fromkeys(items[r].name if hasattr(items[r], "name") else str(items[r]) for r in rows))
-    return ", ".join(repr(n) for n in names)
-
-
-def _weight_of_conditions(M, items, context):
-    """(A Q A^T)^-1, with a clear error when some conditions carry no error or are dependent."""
-    d = np.diag(M)
-    scale = max(d.max(initial=0.0), 1e-300)
-    bad = np.flatnonzero(d <= 1e-14 * scale)
-    if bad.size:
-        raise AdjustmentError(f"{context}: conditions of {_names_of(bad, items)} involve no observation "
-                              "with a standard deviation (give the model sigma or the value's sigma)")
-    Ds = 1.0 / np.sqrt(d)
-    w, V = np.linalg.eigh(M * Ds[:, None] * Ds[None, :])
-    if w[0] <= 1e-12 * w[-1]:
-        rows = np.flatnonzero(np.abs(V[:, 0]) > 1e-3)
-        raise AdjustmentError(f"{context}: the conditions of {_names_of(rows, items)} are dependent "
-                              "(the same condition given twice?)")
-    return (V / w) @ V.T * Ds[:, None] * Ds[None, :]
-
-
-def _solve_normal(N, g, nullity, names, context):
-    """dx with N dx = g; minimum norm (scaled) over the known free directions when nullity > 0."""
-    u = N.shape[0]
-    if u == 0 or nullity >= u:          # nothing to estimate: every direction is free
-        return np.zeros(u), np.zeros((u, u)), 1.0
-    d = np.diag(N).copy()
-    if nullity == 0:
-        dead = [names[k] for k in np.flatnonzero(d <= 1e-14 * max(d.max(), 1e-300))]
-        if dead:
-            raise NotDeterminedError(f"{context}: the control does not determine {', '.join(dead)}")
-    Ds = 1.0 / np.sqrt(np.where(d > 1e-14 * max(d.max(), 1e-300), d, 1.0))   # no scaling of dead columns
-    w, V = np.linalg.eigh(N * Ds[:, None] * Ds[None, :])
-    keep = slice(nullity, u)
-    cond = w[-1] / w[nullity] if w[nullity] > 0 else np.inf
-    if not np.isfinite(cond) or cond > 1e12:
-        weak = [names[k] for k in np.flatnonzero(np.abs(V[:, nullity]) > 0.3)]
-        raise NotDeterminedError(f"{context}: singular normal equations (condition number {cond:.1e}); "
-                                 f"the control does not determine {', '.join(weak) or 'all parameters'}")
-    Qs = (V[:, keep] / w[keep]) @ V[:, keep].T
-    Q = Qs * Ds[:, None] * Ds[None, :]
-    return Q @ g, Q, cond
-
-
-def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, context="adjustment",
-                  max_iterations=60, tolerance=1e-12, rows=None):
-    """Iterated Gauss-Helmert adjustment of the conditions F(x, l) = 0.
-
-    At each iteration, with A = dF/dl and B = dF/dx at the current
-    estimates (x, l + v), the linearized conditions A v + B dx + w = 0 with
-    w = F - A v are solved by
-
-        M = A Q A^T,  N = B^T M^-1 B,  dx = -N^-1 B^T M^-1 w,
-        k = -M^-1 (B dx + w),  v = Q A^T k,
-
-    Q the diagonal cofactor (variances) of l.  ``solve`` (bool mask) picks
-    the estimated parameters, the others are held at x0.  ``nullity`` > 0
-    solves a known rank defect by the minimum-norm step (used only to
-    measure the fit of undetermined problems).  ``rows`` (bool mask over
-    the assembled conditions) keeps some conditions only, e.g. to drop ones
-    that repeat others.
-
-    Raises AdjustmentError (no observational error, dependent conditions,
-    no convergence) or NotDeterminedError (singular normal equations), with
-    ``context`` and the item names in the message.
-    """
-    x = np.array(x0, dtype=float)
-    names = names or [f"x{k}" for k in range(len(x))]
-    solve = np.ones(len(x), bool) if solve is None else np.asarray(solve, bool)
-    l, q = observations.values, observations.variances
-    v = np.zeros_like(l)
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(l))):
-        raise AdjustmentError(f"{context}: non-finite initial values or observations")
-    cols = np.flatnonzero(solve)
-    for iteration in range(1, max_iterations + 1):
-        F, A, B, items = assemble(terms, x, l + v, rows)
-        if not (np.all(np.isfinite(F)) and np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
-            raise AdjustmentError(f"{context}: the conditions cannot be evaluated (degenerate geometry)")
-        w = F - A @ v
-        Mi = _weight_of_conditions((A * q) @ A.T, items, context)
-        Bs = B[:, cols]
-        N = Bs.T @ Mi @ Bs
-        dx, Qxx, cond = _solve_normal(N, -Bs.T @ Mi @ w, nullity, [names[c] for c in cols], context)
-        k = -Mi @ (Bs @ dx + w)
-        v_new = q * (A.T @ k)
-        x[cols] += dx
-        change = np.max(np.abs(dx) / (1.0 + np.abs(x[cols])), initial=0.0)
-        dv = np.max(np.abs(v_new - v), initial=0.0) / (1.0 + np.max(np.abs(l), initial=0.0))
-        v = v_new
-        if change < tolerance and dv < tolerance:
-            break
-    else:
-        raise AdjustmentError(f"{context}: the iterations did not converge in {max_iterations} steps "
-                              f"(last step {change:.1e}); check the control for blunders")
-    F = assemble(terms, x, l + v, rows)[0]
-    m = len(F)
-    redundancy = m - (len(cols) - nullity)
-    vpv = float(np.sum(np.where(q > 0, v * v / np.where(q > 0, q, 1.0), 0.0)))
-    cov = np.zeros((len(x), len(x)))
-    cov[np.ix_(cols, cols)] = Qxx
-    return Adjustment(parameters=x, covariance=cov, residuals=v,
-                      misclosure=float(np.max(np.abs(F), initial=0.0)), redundancy=int(redundancy),
-                      vpv=vpv, sigma0=math.sqrt(vpv / redundancy) if redundancy > 0 else float("nan"),
-                      iterations=iteration, normal_matrix=N, condition_number=float(cond),
-                      solved=solve.copy(), conditions=m)
 
 
 # --------------------------------------------------------------------------- results
@@ -1199,7 +868,7 @@ def case_truth(result, model):
                               {"omega": _wrap(p["omega"] + math.pi), "phi": -p["phi"]}])
     first = np.array([obj[k] for k in items[0].points], float) if items else None
     if result.case == "one_vertical_plane":
-        n_obj = np.linalg.svd(first - first.mean(axis=0))[2][2]
+        n_obj = geometry.fit_plane(first).normal
         a, b = _trace_angles(R.T @ n_obj)
         return _nearest(est, [{"alpha": a, "beta": b}, {"alpha": -a, "beta": _wrap(b + math.pi)}])
     if result.case.startswith("vertical_plane_parallel_"):

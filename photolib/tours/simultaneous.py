@@ -2,6 +2,7 @@
 import numpy as np
 
 from ..bundle import Bundle
+from ..geometry import best_similarity
 from ..mission import simulate_mission
 
 ORDER = 20
@@ -19,12 +20,9 @@ CASES = [
 
 def _similarity(x, X):
     """The best similarity X ~ s R x + t (Umeyama) as a function of coordinates (..., 3)."""
+    fit = best_similarity(x, X)
     mx, mX = x.mean(axis=0), X.mean(axis=0)
-    U, S, Vt = np.linalg.svd((X - mX).T @ (x - mx))
-    D = np.diag([1, 1, np.sign(np.linalg.det(U @ Vt))])
-    s = np.trace(np.diag(S) @ D) / np.sum((x - mx) ** 2)
-    R = U @ D @ Vt
-    return lambda y: s * (np.asarray(y) - mx) @ R.T + mX
+    return lambda y: fit.scale * (np.asarray(y) - mx) @ fit.rotation.T + mX
 
 
 def _similarity_rms(x, X):
