@@ -330,13 +330,15 @@ def scale_from_distances(model, items, weighted=False, sigma=None):
                           f"the scale s ({kind})", {"s": mean}, lambda p: np.eye(3))
     if not weighted:       # Eq. (2) itself, with the variance of the mean propagated
         F, A, B, _ = assemble(terms, np.array([mean]), obs.values)
-        var = np.einsum("ij,j,ij->i", A, obs.variances, A)      # sigma^2 of each s_i = D_i / d_i
+        # covariance of the s_i = D_i / d_i: distances that share a point are correlated
+        cov_ratios = (A * obs.variances) @ A.T
         resid = mean - np.array(ratios)
         n = len(items)
-        sigma0 = float(math.sqrt(np.sum(resid ** 2 / var) / (n - 1))) if n > 1 else float("nan")
+        sigma0 = (float(math.sqrt(resid @ np.linalg.solve(cov_ratios, resid) / (n - 1)))
+                  if n > 1 else float("nan"))
         factor = 1.0 if sigma is not None else sigma0
         result.parameters["s"] = mean
-        result.std["s"] = float(math.sqrt(var.sum()) / n * factor)
+        result.std["s"] = float(math.sqrt(cov_ratios.sum()) / n * factor)
         result.covariance = np.array([[result.std["s"] ** 2]])
         result.sigma0 = sigma0
         result.residuals.update({item.name: float(r) for item, r in zip(items, resid)})

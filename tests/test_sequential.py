@@ -274,3 +274,24 @@ def test_noisy_parallel_planes_are_refused_within_the_noise():
         sq.solve_case("two_parallel_vertical_planes", m)
     with pytest.raises(ControlError, match="parallel"):
         sq.solve_case("two_parallel_horizontal_lines", case_scene("two_parallel_horizontal_lines", 4, 1e-3))
+
+
+def test_plain_mean_std_accounts_for_distances_sharing_a_point():
+    """Eq. (2): two distances D1-D5 and D5-D2 share D5, so their ratios are correlated.
+
+    The reported standard deviation of the plain mean must match the spread
+    of the plain mean over many noisy models (not the independent formula).
+    """
+    from photolib.simulate import surface_scene
+
+    scene = surface_scene(0)
+    P = scene.object_points
+    ids = [("D1", "D5"), ("D5", "D2")]
+    items = [ControlItem("distance", pair, float(np.linalg.norm(P[pair[0]] - P[pair[1]])), None,
+                         name=f"{pair[0]}-{pair[1]}") for pair in ids]
+    z = []
+    for seed in range(300):
+        model = stereo_model(seed, noise_sigma=1e-3, scene=scene, items=items)
+        result = sq.scale_from_distances(model, items, weighted=False)
+        z.append((result.parameters["s"] - model.true_parameters["s"]) / result.std["s"])
+    assert 0.85 < np.std(z) < 1.15      # independent-ratio formula gave about 0.7
