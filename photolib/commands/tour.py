@@ -44,7 +44,10 @@ def run(args):
             summary.append({"section": section.TITLE, **row})
         print(f"({time.perf_counter() - start:.1f} s)")
     print("\n=== Summary ===")
-    print(format_rows(summary))
+    for title in dict.fromkeys(row["section"] for row in summary):
+        print(f"\n{title}")
+        print(format_rows([{k: v for k, v in row.items() if k != "section"}
+                           for row in summary if row["section"] == title]))
     if failed:
         print(f"\n{len(failed)} section(s) failed: {', '.join(failed)}")
         return 1

@@ -9,9 +9,11 @@ TITLE = "Catalogue of condition equations (Eq. 1-54)"
 
 
 def _finite_difference_error(name, rng):
-    """Largest |generated Jacobian - central difference| over all blocks, one random instance."""
+    """Largest |generated Jacobian - central difference| / max(1, |J|) over all blocks, one random instance."""
     s = conditions.spec(name)
     args = [rng.normal(size=size) if size > 1 else rng.normal() for _, _, size in s["blocks"]]
+    if name == "collinearity":      # object point well in front of the camera, W far from 0
+        args[1] = args[0][3:] + np.array([0.0, 0.0, -10.0]) + 0.1 * args[1]
     F, J = conditions.function(name)(*args)
     worst = 0.0
     for k, (block, role, size) in enumerate(s["blocks"]):
@@ -27,7 +29,8 @@ def _finite_difference_error(name, rng):
                 plus[k] = args[k] + h
                 minus[k] = args[k] - h
             fd = (conditions.function(name)(*plus)[0] - conditions.function(name)(*minus)[0]) / (2 * h)
-            worst = max(worst, float(np.max(np.abs(fd - J[block][..., c]))))
+            scale = max(1.0, float(np.max(np.abs(J[block][..., c]))))
+            worst = max(worst, float(np.max(np.abs(fd - J[block][..., c]))) / scale)
     return worst
 
 
@@ -37,7 +40,7 @@ def run(figures_dir):
     for e in entries():
         err = _finite_difference_error(e["name"], rng)
         rows.append({"eq": e["eq"], "condition": e["name"], "kind": e["kind"],
-                     "jacobian_vs_fd": f"{err:.1e}", "erratum": "yes" if e["note"] else ""})
+                     "jacobian_vs_fd (rel)": f"{err:.1e}", "erratum": "yes" if e["note"] else ""})
     print(f"{len(rows)} catalogue entries, {sum(r['erratum'] == 'yes' for r in rows)} with errata; "
-          f"worst Jacobian - finite difference: {max(float(r['jacobian_vs_fd']) for r in rows):.1e}")
+          f"worst relative Jacobian - finite difference: {max(float(r['jacobian_vs_fd (rel)']) for r in rows):.1e}")
     return rows
