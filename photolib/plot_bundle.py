@@ -9,6 +9,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.patches import Ellipse
 
 from .datum import TRANSFORMATIONS
+from .plotting import axes_or_new as _axes
 
 __all__ = ["plot_datum_table", "plot_redundancy_numbers", "plot_w_tests", "plot_plan", "KIND_COLOURS"]
 
@@ -20,12 +21,6 @@ KIND_COLOURS = {"photo coordinates": "tab:blue", "distance": "tab:red", "angle":
                 "vertical_plane": "tab:cyan", "horizontal_plane": "lightseagreen", "plane": "steelblue",
                 "vertical_line": "tab:pink", "horizontal_line": "hotpink", "line": "palevioletred",
                 "minimal constraint": "black"}
-
-
-def _axes(ax, size=(8.0, 5.0)):
-    if ax is None:
-        _, ax = plt.subplots(figsize=size)
-    return ax
 
 
 def plot_datum_table(cases, ax=None):

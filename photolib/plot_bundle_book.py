@@ -17,22 +17,13 @@ from matplotlib.patches import Ellipse
 from .geometry import Similarity, best_similarity
 from .mission import FOCAL_LENGTH, FRAME, PRINCIPAL_POINT, SIGMA_PHOTO, look_at
 from .orientation import project, rotation_matrices
+from .plotting import BookError, axes_or_new as _axes
 
 __all__ = ["BookError", "FLOOR", "Similarity", "similarity_fit", "small_network", "plot_singular_values",
            "plot_defect_bars", "plot_datum_spectrum", "plot_plan_ellipses", "plot_redundancy_groups",
            "plot_bordered_spy", "plot_precision_curves"]
 
 FLOOR = 1e-18            # singular values below it (exact zeros) are drawn at it on log axes
-
-
-class BookError(ValueError):
-    """A book helper was given something it cannot use; the message says what."""
-
-
-def _axes(ax, size=(8.0, 5.0)):
-    if ax is None:
-        _, ax = plt.subplots(figsize=size)
-    return ax
 
 
 # ----------------------------------------------------------------------------

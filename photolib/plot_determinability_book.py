@@ -18,6 +18,7 @@ from matplotlib.ticker import MaxNLocator
 
 from .geometry import fit_line
 from .rotation import rotation_kappa
+from .plotting import BookError, axes_or_new as _axes
 
 __all__ = ["BookError", "PARAMETER_SYMBOLS", "STATUS_COLOURS", "fixed_subspace", "subspace_gap",
            "plot_lines_scene", "plot_residuals", "plot_normalised_errors", "plot_fixed_rotations",
@@ -26,17 +27,6 @@ __all__ = ["BookError", "PARAMETER_SYMBOLS", "STATUS_COLOURS", "fixed_subspace",
 
 PARAMETER_SYMBOLS = ("s", "ω", "φ", "κ", "Cx", "Cy", "Cz")
 STATUS_COLOURS = {"determined": "#1f4e89", "conditional": "#9ecae1", "held": "#f4a259", "free": "#d9d9d9"}
-
-
-class BookError(ValueError):
-    """A book helper was given something it cannot use; the message says what."""
-
-
-def _axes(ax, size=(8.0, 5.0), projection=None):
-    if ax is None:
-        fig = plt.figure(figsize=size)
-        ax = fig.add_subplot(1, 1, 1, projection=projection)
-    return ax
 
 
 # --------------------------------------------------------------------------- subspaces

@@ -25,6 +25,7 @@ asserts on them), so these helpers only draw.  Figures are saved with
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
+from .plotting import axes_or_new as _axes
 
 __all__ = ["CONTROL_COLOURS", "plot_mission_plan", "plot_angle_sensitivity", "plot_reliability_sweep",
            "plot_off_plane", "plot_monte_carlo", "plot_control_precision", "plot_error_comparison",
@@ -36,12 +37,6 @@ CONTROL_COLOURS = {
     "plane": "tab:pink", "vertical_line": "black", "horizontal_line": "tab:brown", "line": "tab:grey",
     "sphere": "tab:purple", "circle": "tab:blue", "control_point": "darkred",
 }
-
-
-def _axes(ax, size):
-    if ax is None:
-        _, ax = plt.subplots(figsize=size)
-    return ax
 
 
 def _check_same_length(name, *arrays):

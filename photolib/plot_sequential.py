@@ -7,15 +7,9 @@ photolib.determinability / photolib.sequential so notebooks can assert on it.
 import numpy as np
 
 from .determinability import PARAMETERS
+from .plotting import axes_or_new as _axes
 
 SYMBOLS = ("s", "ω", "φ", "κ", "Cx", "Cy", "Cz")
-
-
-def _axes(ax, size):
-    if ax is None:
-        import matplotlib.pyplot as plt
-        _, ax = plt.subplots(figsize=size)
-    return ax
 
 
 def determinability_heatmap(rows, ax=None):

@@ -19,6 +19,7 @@ from matplotlib import ticker
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from .geometry import principal_axes
+from .plotting import BookError, axes_or_new as _axes
 
 
 __all__ = ["BookError", "DISTANCE_COLOURS", "distance_kind", "extend_plane", "plot_known_distances",
@@ -26,17 +27,6 @@ __all__ = ["BookError", "DISTANCE_COLOURS", "distance_kind", "extend_plane", "pl
            "plot_z_scores", "plot_planes_3d", "plot_side_view", "plot_section"]
 
 DISTANCE_COLOURS = {"camera-camera": "tab:red", "point-point": "tab:blue", "camera-point": "tab:green"}
-
-
-class BookError(ValueError):
-    """A book helper was given something it cannot use; the message says what."""
-
-
-def _axes(ax, size=(7.0, 4.5), projection=None):
-    if ax is None:
-        fig = plt.figure(figsize=size)
-        ax = fig.add_subplot(1, 1, 1, projection=projection)
-    return ax
 
 
 # --------------------------------------------------------------------------- scene helper

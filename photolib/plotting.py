@@ -30,6 +30,18 @@ class PlottingError(ValueError):
     """A plot helper was given something it cannot draw."""
 
 
+class BookError(PlottingError):
+    """A book helper (photolib.plot_*_book) was given something it cannot use; the message says what."""
+
+
+def axes_or_new(ax, size=FIGURE_SIZE, projection=None):
+    """``ax`` itself, or the axes of a new figure of ``size`` inches (``projection='3d'`` for 3-D)."""
+    if ax is None:
+        import matplotlib.pyplot as plt
+        ax = plt.figure(figsize=size).add_subplot(1, 1, 1, projection=projection)
+    return ax
+
+
 def save_figure(fig, name, figures_dir="figures", size=FIGURE_SIZE, dpi=FIGURE_DPI):
     """Save ``fig`` as ``<figures_dir>/<name>.png`` at a fixed size and dpi.
 
