@@ -22,7 +22,7 @@ import numpy as np
 __all__ = [
     "rotation_omega", "rotation_phi", "rotation_kappa", "rotation_opk",
     "rotation_about_line", "opk_from_matrix", "axis_angle_from_matrix",
-    "is_rotation",
+    "is_rotation", "apply_rotation_increment",
 ]
 
 
@@ -109,3 +109,23 @@ def is_rotation(R, tol=1e-12):
     """True when R is orthogonal with determinant +1 (within tol)."""
     R = np.asarray(R, dtype=float)
     return bool(np.allclose(R @ R.T, np.eye(3), atol=tol) and abs(np.linalg.det(R) - 1.0) < tol * 10)
+
+
+def apply_rotation_increment(R0, dtheta):
+    """R = R(dtheta) R0, the local rotation increment of an adjustment (any attitude).
+
+    ``R0`` (3, 3) or (N, 3, 3), ``dtheta`` (3,) or (N, 3) small angles
+    (d_omega, d_phi, d_kappa) in the convention of :func:`rotation_opk`
+    (photolib.symbolic.rotation.R_increment derives the Jacobians).  The
+    product of two rotation matrices is a rotation, so R stays orthonormal
+    whatever the step; no angle of R0 is ever differentiated.
+    """
+    R0 = np.asarray(R0, dtype=float)
+    d = np.asarray(dtheta, dtype=float).reshape(-1, 3)
+    c, s = np.cos(d), np.sin(d)
+    one, zero = np.ones(len(d)), np.zeros(len(d))
+    Rw = np.stack([one, zero, zero, zero, c[:, 0], s[:, 0], zero, -s[:, 0], c[:, 0]], axis=1).reshape(-1, 3, 3)
+    Rp = np.stack([c[:, 1], zero, -s[:, 1], zero, one, zero, s[:, 1], zero, c[:, 1]], axis=1).reshape(-1, 3, 3)
+    Rk = np.stack([c[:, 2], s[:, 2], zero, -s[:, 2], c[:, 2], zero, zero, zero, one], axis=1).reshape(-1, 3, 3)
+    R = Rk @ Rp @ Rw @ R0.reshape(-1, 3, 3)
+    return R.reshape(R0.shape)

@@ -38,3 +38,15 @@ def R_line_printed(lam, mu, gam, alpha):
     R = R_line(lam, mu, gam, alpha)
     R[2, 0] = lam * gam * (1 - sp.cos(alpha)) + mu * sp.sin(alpha)
     return R
+
+
+def R_increment(d_omega, d_phi, d_kappa):
+    """The local rotation increment R(dtheta) of R <- R(dtheta) R0 (any attitude, no gimbal lock).
+
+    The same product as R_opk, taken at small angles about the current
+    attitude R0: its Jacobian at dtheta = 0 exists for every R0, where the
+    Jacobian of R_opk with respect to (omega, phi, kappa) loses rank at
+    phi = +-pi/2.  Conditions are derived with R(dtheta) R0, R0 a constant
+    block of nine elements, and linearized at dtheta = 0.
+    """
+    return R_opk(d_omega, d_phi, d_kappa)
