@@ -4,7 +4,15 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.photolib-installed
 
-.PHONY: tour test lab codegen benchmark clean-venv
+.PHONY: tour test book-figures lab codegen benchmark clean-venv
+
+# `make test` and `make tour` must leave the working tree as they found it: `git status --porcelain`
+# after the run must equal the one before (a developer's own local changes are allowed, new ones
+# are not).  Outside a git checkout the guard compares two empty listings.
+GIT_STATUS  = (git status --porcelain --untracked-files=all 2>/dev/null || true)
+guard_start = @mkdir -p build && $(GIT_STATUS) > build/git-status-before-$@.txt
+guard_check = @$(GIT_STATUS) | diff build/git-status-before-$@.txt - >&2 || \
+	{ echo "make $@ changed the working tree (< before, > after): it must write only into build/ or a temporary folder" >&2; exit 1; }
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -13,12 +21,26 @@ $(STAMP): environment.txt pyproject.toml
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
-tour: $(STAMP)      ## the main job: every paper case end to end, figures into figures/
-	MPLBACKEND=Agg $(PY) -m photolib tour
+tour: $(STAMP)      ## the main job: every paper case end to end, figures into build/figures/
+	$(guard_start)
+	MPLBACKEND=Agg $(PY) -m photolib tour --figures build/figures
+	$(guard_check)
 
-test: $(STAMP)      ## unit tests and every notebook under strict nbval
+# The notebooks run with MPLBACKEND=Agg exported, the hostile setting: each selects
+# `%matplotlib inline` itself, so the stored outputs do not depend on the backend.
+# Their figures go to build/figures/ (photolib.plotting.book_figures_dir).
+test: $(STAMP)      ## unit tests and every notebook under strict nbval; leaves git status unchanged
+	$(guard_start)
 	MPLBACKEND=Agg $(PY) -m pytest tests
-	$(PY) -m pytest --nbval --nbval-current-env --nbval-sanitize-with tests/nbval_sanitize.cfg notebooks
+	MPLBACKEND=Agg $(PY) -m pytest --nbval --nbval-current-env --nbval-sanitize-with tests/nbval_sanitize.cfg notebooks
+	$(guard_check)
+
+# The only target that rewrites the tracked figures/ (and the notebooks' stored outputs): run it
+# when the book is deliberately re-executed, then review and commit figures/ and notebooks/.
+book-figures: $(STAMP)  ## re-execute every notebook in place and the tour, figures into figures/
+	PHOTOLIB_FIGURES_DIR=$(CURDIR)/figures MPLBACKEND=Agg $(PY) -m jupyter nbconvert --to notebook \
+	    --execute --inplace --ExecutePreprocessor.timeout=1200 notebooks/*.ipynb
+	MPLBACKEND=Agg $(PY) -m photolib tour --figures figures
 
 lab: $(STAMP)       ## open the book
 	$(PY) -m jupyter lab notebooks

@@ -8,6 +8,7 @@ Every function takes the axes to draw on (or makes its own figure) and
 returns what it drew; nothing here changes global matplotlib settings.
 Figures are written by :func:`save_figure` at a fixed size and dpi.
 """
+import os
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -16,7 +17,8 @@ import numpy as np
 from .rotation import rotation_about_line, rotation_kappa, rotation_omega, rotation_phi
 
 __all__ = [
-    "FIGURE_DPI", "FIGURE_SIZE", "AXIS_COLOURS", "PlottingError", "save_figure", "draw_axes",
+    "FIGURE_DPI", "FIGURE_SIZE", "AXIS_COLOURS", "FIGURES_DIR_VARIABLE", "PlottingError", "book_figures_dir",
+    "save_figure", "draw_axes",
     "draw_angle_arc", "plot_rotation_axes", "draw_points", "draw_circle",
     "draw_sphere", "plot_error_bars",
 ]
@@ -24,6 +26,7 @@ __all__ = [
 FIGURE_DPI = 150
 FIGURE_SIZE = (8.0, 6.0)          # inches, the default size of a saved figure
 AXIS_COLOURS = ("tab:red", "tab:green", "tab:blue")
+FIGURES_DIR_VARIABLE = "PHOTOLIB_FIGURES_DIR"   # set by `make book-figures` to the tracked figures/
 
 
 class PlottingError(ValueError):
@@ -40,6 +43,17 @@ def axes_or_new(ax, size=FIGURE_SIZE, projection=None):
         import matplotlib.pyplot as plt
         ax = plt.figure(figsize=size).add_subplot(1, 1, 1, projection=projection)
     return ax
+
+
+def book_figures_dir(root=".."):
+    """The folder the book's figures go to: ``$PHOTOLIB_FIGURES_DIR`` when set, else ``<root>/build/figures``.
+
+    ``root`` is the repository root as the notebook sees it (notebooks run in notebooks/).  Only a
+    deliberate re-execution of the book (``make book-figures``) sets the variable and rewrites the
+    tracked figures/; nbval and the tests write into the ignored build/ folder.
+    """
+    chosen = os.environ.get(FIGURES_DIR_VARIABLE, "").strip()
+    return Path(chosen) if chosen else Path(root) / "build" / "figures"
 
 
 def save_figure(fig, name, figures_dir="figures", size=FIGURE_SIZE, dpi=FIGURE_DPI):

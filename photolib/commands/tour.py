@@ -11,11 +11,16 @@ from pathlib import Path
 
 from .. import tours
 
-HELP = "run every paper case on the embedded simulated data; figures into figures/"
+# The tour's figures go to the ignored build/ folder: a run leaves the tracked figures/ alone
+# (`make book-figures` passes --figures figures to refresh them on purpose).
+DEFAULT_FIGURES = "build/figures"
+
+HELP = "run every paper case on the embedded simulated data; figures into build/figures/"
 
 
 def add_arguments(parser):
-    parser.add_argument("--figures", default="figures", help="folder for the figures (default: figures)")
+    parser.add_argument("--figures", default=DEFAULT_FIGURES,
+                        help=f"folder for the figures (default: {DEFAULT_FIGURES}, ignored by git)")
     parser.add_argument("--only", default=None, help="run only sections whose module name contains this")
 
 
