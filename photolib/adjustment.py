@@ -144,9 +144,7 @@ def iterate(parameters, terms, datum=None, max_iterations=30, tolerance=1e-10, d
             dx = tuple(d * step for d in dx)
             solution.step = step
         residuals = residual_update(lin, solution)
-        params.photos += dx[0]
-        params.points += dx[1]
-        params.shapes += dx[2]
+        params.apply_corrections(*dx)          # a photo's attitude: R <- R(dtheta) R0
         history.append(_entry(iteration, size * step, step, lin, residuals, global_rows))
         if progress is not None:
             progress(dict(history[-1]))

@@ -12,7 +12,14 @@ import numpy as np
 
 from .generated import SPECS
 
-__all__ = ["SPECS", "spec", "function", "instances", "evaluate", "general_line_rows"]
+__all__ = ["SPECS", "INCREMENT_FORMS", "spec", "function", "instances", "evaluate", "general_line_rows"]
+
+# Conditions on a photo's attitude and their form with the local rotation increment
+# R <- R(dtheta) R0 (same blocks, the first three of exterior_orientation being dtheta, plus
+# the constant block "attitude" R0): the adjustment and the orientations use these at any attitude.
+INCREMENT_FORMS = {"collinearity": "collinearity_increment",
+                   "observed_exterior": "observed_exterior_increment",
+                   "exterior_orientation_similarity": "exterior_orientation_similarity_increment"}
 
 
 def spec(name):

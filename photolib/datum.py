@@ -9,7 +9,8 @@ translations).  Relative control removes part of it.
 The analysis: the *datum matrix* G (unknowns x 7) holds the infinitesimal
 similarity applied to every unknown -- its blocks are the Jacobians, at
 the identity, of the generated ``point_similarity``,
-``exterior_orientation_similarity``, ``sphere_similarity`` and
+``exterior_orientation_similarity_increment`` (a photo's attitude
+increment, at any attitude), ``sphere_similarity`` and
 ``circle_similarity`` -- and J G, J the Jacobian of all observations and
 constraints, says what each condition feels of each transformation.  The
 rows of J G (each scaled by the size of its row of J) are stacked and
@@ -83,7 +84,10 @@ def datum_matrix(parameters, centre=None, size=None):
     G = {}
     _, J = _similarity.point_similarity(IDENTITY, parameters.points, np.zeros(3), centre)
     G["point"] = J["orientation"].reshape(-1, 3, 7) * columns
-    _, J = _similarity.exterior_orientation_similarity(IDENTITY, parameters.photos, np.zeros(6), centre)
+    # photos in the adjustment's unknowns (d_omega, d_phi, d_kappa, Xc, Yc, Zc) about their attitude R0
+    increments = np.column_stack([np.zeros((len(parameters.photos), 3)), parameters.photos[:, 3:]])
+    _, J = _similarity.exterior_orientation_similarity_increment(
+        IDENTITY, increments, np.zeros(6), centre, parameters.rotations.reshape(-1, 9))
     G["photo"] = J["orientation"].reshape(-1, 6, 7) * columns
     shapes = np.zeros((len(parameters.shapes), 4, 7))
     for kind, function in (("sphere", _similarity.sphere_similarity), ("circle", _similarity.circle_similarity)):

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import conditions
+from .rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
 
 __all__ = [
     "SIZES", "AdjustmentError", "InputError", "SingularSystemError", "ConstraintConflictError",
@@ -216,7 +217,15 @@ class Term:
 
 @dataclass
 class Parameters:
-    """Current values of the unknowns with their ids (used in messages and results)."""
+    """Current values of the unknowns with their ids (used in messages and results).
+
+    A photo's attitude is carried as its rotation matrix ``rotations[k]``
+    (R = R_kappa R_phi R_omega of ``photos[k, :3]`` when not given); the
+    adjustment corrects it by the local increment R <- R(dtheta) R0
+    (:meth:`apply_corrections`), so the photo unknowns are (d_omega, d_phi,
+    d_kappa, Xc, Yc, Zc) at every attitude, and ``photos[:, :3]`` follow as
+    omega, phi, kappa of R (the output form).
+    """
     photos: np.ndarray            # (P, 6) omega, phi, kappa, Xc, Yc, Zc
     points: np.ndarray            # (M, 3)
     shapes: np.ndarray            # (S, 4) sphere (a, b, c, d) or circle (X0, Y0, Z0, R)
@@ -224,9 +233,15 @@ class Parameters:
     point_ids: list = field(default_factory=list)
     shape_ids: list = field(default_factory=list)
     shape_kinds: list = field(default_factory=list)   # "sphere" (a, b, c, d) or "circle" (X0, Y0, Z0, R)
+    rotations: np.ndarray = None  # (P, 3, 3) attitudes R; None: from the angles of ``photos``
 
     def __post_init__(self):
         self.photos = np.asarray(self.photos, dtype=float).reshape(-1, 6)
+        if self.rotations is None:
+            self.rotations = np.array([rotation_opk(*e[:3]) for e in self.photos]).reshape(-1, 3, 3)
+        self.rotations = np.asarray(self.rotations, dtype=float).reshape(-1, 3, 3).copy()
+        if len(self.rotations) != len(self.photos):
+            raise ValueError(f"Parameters: {len(self.rotations)} attitudes for {len(self.photos)} photos")
         self.points = np.asarray(self.points, dtype=float).reshape(-1, 3)
         self.shapes = np.asarray(self.shapes, dtype=float).reshape(-1, 4)
         for kind in SIZES:
@@ -248,7 +263,16 @@ class Parameters:
     def copy(self):
         return Parameters(self.photos.copy(), self.points.copy(), self.shapes.copy(),
                           list(self.photo_ids), list(self.point_ids), list(self.shape_ids),
-                          list(self.shape_kinds))
+                          list(self.shape_kinds), self.rotations.copy())
+
+    def apply_corrections(self, photos, points, shapes):
+        """Add the corrections; a photo's attitude by R <- R(dtheta) R0, dtheta = photos[:, :3]."""
+        photos = np.asarray(photos, dtype=float).reshape(self.photos.shape)
+        self.rotations = apply_rotation_increment(self.rotations, photos[:, :3])
+        self.photos[:, 3:] += photos[:, 3:]
+        self.photos[:, :3] = [opk_from_matrix(R) for R in self.rotations] if len(self.photos) else 0.0
+        self.points += points
+        self.shapes += shapes
 
     def name(self, kind, index):
         return getattr(self, f"{kind}_ids")[int(index)]
@@ -307,11 +331,14 @@ def evaluate_term(term, parameters, residual=None):
     observed blocks have one column per observed component.
     """
     spec = conditions.spec(term.name)
+    name, attitude = _attitude_form(term)
     args, observed, unknown_names = [], [], []
     offset = 0
     for arg, (block, role, size) in zip(term.arguments, spec["blocks"]):
         if isinstance(arg, Unknown):
             values = parameters.values(arg)
+            if arg is attitude:                      # the increment dtheta is zero at the current attitude
+                values = np.column_stack([np.zeros((len(values), 3)), values[:, 3:]])
             args.append(values if size > 1 else values[:, 0])
             unknown_names.append(block)
         elif isinstance(arg, Observed):
@@ -326,13 +353,30 @@ def evaluate_term(term, parameters, residual=None):
             args.append(values if size > 1 else values[:, 0])
         else:
             args.append(arg.values)
-    F, J = conditions.evaluate(term.name, *args)
+    if attitude is not None:
+        args.append(parameters.rotations[attitude.index].reshape(-1, 9))
+    F, J = conditions.evaluate(name, *args)
     F = F.reshape(term.n, -1)
     if term.rows is not None:
         F = F[:, list(term.rows)]
         J = {k: v[:, list(term.rows)] for k, v in J.items()}
     Ju = [J[b].reshape(term.n, F.shape[1], -1) for b in unknown_names]
     return F, Ju, [J[b].reshape(term.n, F.shape[1], -1)[:, :, columns] for b, columns in observed]
+
+
+def _attitude_form(term):
+    """(name of the generated function, the photo Unknown whose attitude it takes or None).
+
+    A condition on a photo's full exterior orientation is evaluated in its
+    increment form (conditions.INCREMENT_FORMS) at the photo's current
+    attitude, so that its Jacobian is taken with respect to dtheta.
+    """
+    photo = [u for u in term.unknowns if u.kind == "photo" and u.columns[0] < 3]
+    if not photo or term.name not in conditions.INCREMENT_FORMS:
+        if photo:
+            raise ValueError(f"term {term.name}: no increment form for a photo's attitude")
+        return term.name, None
+    return conditions.INCREMENT_FORMS[term.name], photo[0]
 
 
 def zero_residuals(terms):

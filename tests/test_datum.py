@@ -7,8 +7,9 @@ from photolib import datum
 from photolib.bundle import Bundle
 from photolib.control import ControlItem
 from photolib.generated import datum as similarity
-from photolib.generated.collinearity import collinearity
+from photolib.generated.collinearity import collinearity_increment
 from photolib.mission import simulate_mission
+from photolib.rotation import opk_from_matrix, rotation_opk
 
 MISSION = simulate_mission(31, n_photos=4, n_points=15, sigma_photo=0.0)
 BY_NAME = {c.name: c for c in MISSION.control}
@@ -29,6 +30,18 @@ ALL = {"scale"} | ROTATIONS | TRANSLATIONS
 LEVEL_FREE = {"scale", "rotation about Z"} | TRANSLATIONS
 
 
+def photo_increments_under(orientation, P, centre):
+    """The photos after a finite similarity, in the adjustment's unknowns (dtheta, Xc, Yc, Zc).
+
+    The attitude R0 becomes M' = R0 R^T = R(dtheta') R0, so dtheta' = opk(R0 R^T R0^T)
+    (numpy, independent of the generated code); the station moves like a point.
+    """
+    R = rotation_opk(*orientation[1:4])
+    dtheta = [opk_from_matrix(R0 @ R.T @ R0.T) for R0 in P.rotations]
+    stations = similarity.point_similarity(orientation, P.photos[:, 3:], np.zeros(3), centre)[0]
+    return np.column_stack([dtheta, stations])
+
+
 def test_datum_matrix_matches_a_finite_similarity():
     rng = np.random.default_rng(0)
     P = adj.Parameters(MISSION.exteriors() + rng.normal(0, 0.01, (4, 6)), MISSION.points_array()[:5],
@@ -41,12 +54,12 @@ def test_datum_matrix_matches_a_finite_similarity():
         step = np.array([1.0, 0, 0, 0, 0, 0, 0])
         step[k] += h
         plus = {"point": similarity.point_similarity(step, P.points, np.zeros(3), centre)[0],
-                "photo": similarity.exterior_orientation_similarity(step, P.photos, np.zeros(6), centre)[0],
+                "photo": photo_increments_under(step, P, centre),
                 "shape": np.vstack([similarity.sphere_similarity(step, P.shapes[0], np.zeros(4), centre)[0],
                                     similarity.circle_similarity(step, P.shapes[1], np.zeros(4), centre)[0]])}
         step[k] -= 2 * h
         minus = {"point": similarity.point_similarity(step, P.points, np.zeros(3), centre)[0],
-                 "photo": similarity.exterior_orientation_similarity(step, P.photos, np.zeros(6), centre)[0],
+                 "photo": photo_increments_under(step, P, centre),
                  "shape": np.vstack([similarity.sphere_similarity(step, P.shapes[0], np.zeros(4), centre)[0],
                                      similarity.circle_similarity(step, P.shapes[1], np.zeros(4), centre)[0]])}
         for kind in ("point", "photo", "shape"):
@@ -61,7 +74,9 @@ def test_collinearity_is_blind_to_every_similarity():
     X = MISSION.points_array()[MISSION.point_index] + rng.normal(0, 0.05, (MISSION.n_observations, 3))
     P = adj.Parameters(ext, X, np.zeros((0, 4)))
     G = datum.datum_matrix(P)
-    _, J = collinearity(ext, X, MISSION.xy, MISSION.interiors()[MISSION.photo_index])
+    increments = np.column_stack([np.zeros((len(ext), 3)), ext[:, 3:]])     # the adjustment's photo unknowns
+    _, J = collinearity_increment(increments, X, MISSION.xy, MISSION.interiors()[MISSION.photo_index],
+                                  P.rotations.reshape(-1, 9))
     JG = J["exterior_orientation"] @ G["photo"] + J["object_point"] @ G["point"]
     assert np.abs(JG).max() < 1e-13 * np.abs(J["object_point"]).max()
 

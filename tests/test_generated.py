@@ -17,7 +17,7 @@ import pytest
 import sympy as sp
 
 from photolib import conditions
-from photolib.rotation import rotation_opk
+from photolib.rotation import apply_rotation_increment, rotation_opk
 from photolib.symbolic import CATALOGUE, entry
 
 NAMES = [c.name for c in CATALOGUE]
@@ -170,9 +170,33 @@ def collinearity_args(rng, n, phi=None):
             "photo_coordinates": photo, "interior_orientation": interior}
 
 
+def random_attitudes(rng, n):
+    """n rotation matrices of any attitude (QR of normal matrices), flattened row by row (n, 9)."""
+    Q, T = np.linalg.qr(rng.normal(size=(n, 3, 3)))
+    Q = Q * np.sign(np.diagonal(T, axis1=1, axis2=2))[:, None, :]
+    Q[np.linalg.det(Q) < 0] *= -1.0
+    return Q.reshape(n, 9)
+
+
+def collinearity_increment_args(rng, n, attitude=None):
+    """Like collinearity_args for R = R(dtheta) R0: R0 any attitude, dtheta within +-0.6 rad."""
+    attitude = random_attitudes(rng, n) if attitude is None else attitude
+    increment = rng.uniform(-0.6, 0.6, (n, 3))
+    R = apply_rotation_increment(attitude.reshape(n, 3, 3), increment)
+    station = rng.uniform(-5, 5, (n, 3))
+    camera_frame = np.column_stack([rng.uniform(-3, 3, (n, 2)), rng.uniform(-12, -6, n)])
+    obj = station + np.einsum("nji,nj->ni", R, camera_frame)
+    args = collinearity_args(rng, n)
+    args.update(exterior_orientation=np.column_stack([increment, station]), object_point=obj, attitude=attitude)
+    return args
+
+
 # Block defaults. Photo and similarity angles stay within +-0.6 rad, far from gimbal
-# lock; other blocks U(-5, 5); one-symbol observations positive.
+# lock; other blocks U(-5, 5); one-symbol observations positive; an attitude R0 of the
+# increment forms any rotation.
 def _block_default(block, rng, n):
+    if block.name == "attitude":
+        return random_attitudes(rng, n)
     if block.name in ("sphere", "circle"):        # centre U(-3, 3); d in [1, 10] or R in [1, 5]
         last = rng.uniform(1, 10, n) if block.name == "sphere" else rng.uniform(1, 5, n)
         return np.column_stack([rng.uniform(-3, 3, (n, 3)), last])
@@ -195,6 +219,10 @@ def well_conditioned(name, rng, n=N):
     args = {b.name: _block_default(b, rng, n) for b in entry(name).blocks}
     if name == "collinearity":
         args.update(collinearity_args(rng, n))
+    if name == "collinearity_increment":
+        args.update(collinearity_increment_args(rng, n))
+    if name == "exterior_orientation_similarity_increment":   # keep R(dtheta) R0 R^T R0^T from gimbal lock
+        args["exterior_orientation"][:, :3] = rng.uniform(-0.3, 0.3, (n, 3))
     if name in ("exterior_orientation_similarity",):
         args["exterior_observed"][:, :3] = rng.uniform(-0.6, 0.6, (n, 3))
     return args
@@ -332,8 +360,26 @@ def _degenerate_exterior_similarity(a, rng, n):   # transformed photo 1e-3 from 
     a["exterior_orientation"][:, 1] = near(n, np.pi / 2)
 
 
+def _collinearity_increment_at_gimbal_lock(a, rng, n):
+    """R0 exactly at phi = pi/2 (where Eq. (26) in omega, phi, kappa is singular), increments 1e-3."""
+    opk = np.column_stack([rng.uniform(-np.pi, np.pi, n), np.full(n, np.pi / 2), rng.uniform(-np.pi, np.pi, n)])
+    a.update(collinearity_increment_args(rng, n, np.array([rotation_opk(*e).reshape(9) for e in opk])))
+    a["exterior_orientation"][:, :3] = TINY * rng.normal(size=(n, 3))
+
+
+def _observed_exterior_near_gimbal_lock(a, rng, n):
+    """R0 with phi 1e-3 from pi/2 (omega and kappa nearly undefined), observed angles 1e-3 from R0's."""
+    opk = np.column_stack([rng.uniform(-3, 3, n), near(n, np.pi / 2), rng.uniform(-3, 3, n)])
+    a["attitude"] = np.array([rotation_opk(*e).reshape(9) for e in opk])
+    a["exterior_orientation"][:, :3] = 1e-4 * rng.normal(size=(n, 3))
+    a["exterior_observed"] = np.column_stack([opk, a["exterior_orientation"][:, 3:]]) + TINY * rng.normal(size=(n, 6))
+
+
 DEGENERATE = {
     "collinearity": _degenerate_collinearity,
+    "collinearity_increment": _collinearity_increment_at_gimbal_lock,
+    "observed_exterior_increment": _observed_exterior_near_gimbal_lock,
+    "exterior_orientation_similarity_increment": _degenerate_exterior_similarity,
     "camera_camera_distance": _degenerate_distance,
     "point_point_distance": _degenerate_distance,
     "camera_point_distance": _degenerate_distance,

@@ -20,7 +20,26 @@ SPECS = {'collinearity': {'eq': '26',
                   'count': '2 per observed image point',
                   'generated': 'photolib.generated.collinearity.collinearity',
                   'note': '',
-                  'printed': ''}}
+                  'printed': ''},
+ 'collinearity_increment': {'eq': '26',
+                            'name': 'collinearity_increment',
+                            'kind': 'observed',
+                            'title': 'collinearity with the photo attitude as a local increment '
+                                     '(any attitude)',
+                            'rows': 2,
+                            'rank_per_instance': 2,
+                            'blocks': [('exterior_orientation', 'exterior_orientation', 6),
+                                       ('object_point', 'object_point', 3),
+                                       ('photo_coordinates', 'observation', 2),
+                                       ('interior_orientation', 'constant', 3),
+                                       ('attitude', 'constant', 9)],
+                            'shared': 1,
+                            'repeat': False,
+                            'min_points': 1,
+                            'count': '2 per observed image point',
+                            'generated': 'photolib.generated.collinearity.collinearity_increment',
+                            'note': '',
+                            'printed': ''}}
 
 
 def collinearity(exterior_orientation, object_point, photo_coordinates, interior_orientation):
@@ -136,6 +155,165 @@ def collinearity(exterior_orientation, object_point, photo_coordinates, interior
     J['object_point'][..., 1, 0] = -t38*(t24 + t41*t8)
     J['object_point'][..., 1, 1] = t38*(t14 + t19*t41 - t25)
     J['object_point'][..., 1, 2] = -t22*(t18*t40 + t27)
+    J['photo_coordinates'] = np.zeros(shape + (2, 2))
+    J['photo_coordinates'][..., 0, 0] = 1
+    J['photo_coordinates'][..., 1, 1] = 1
+    return F, J
+
+
+def collinearity_increment(exterior_orientation, object_point, photo_coordinates, interior_orientation, attitude):
+    """Eq. (26): collinearity with the photo attitude as a local increment (any attitude).
+
+    Eq. (26) with M = R(dtheta) R0: R0 = [r_11 .. r_33] the photo's current attitude (row by
+    row), R(dtheta) = R_kappa(d_kappa) R_phi(d_phi) R_omega(d_omega) the local increment.
+    The adjustment evaluates it at dtheta = 0 and updates R <- R(dtheta) R0
+    (photolib.rotation.apply_rotation_increment): its Jacobian with respect to dtheta has
+    full rank at every attitude, where the one of omega, phi, kappa loses rank at phi =
+    +-pi/2 (gimbal lock).
+
+    Blocks: exterior_orientation (exterior_orientation) = (d_omega, d_phi, d_kappa, X_c,
+    Y_c, Z_c); object_point (object_point) = (X_j, Y_j, Z_j); photo_coordinates
+    (observation) = (x, y); interior_orientation (constant) = (f, x_0, y_0); attitude
+    (constant) = (r_11, r_12, r_13, r_21, r_22, r_23, r_31, r_32, r_33).
+    Independent conditions: 2 per observed image point.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = f*((-X_c + X_j)*(r_11*cos(d_kappa)*cos(d_phi) +
+        r_21*(sin(d_kappa)*cos(d_omega) + sin(d_omega)*sin(d_phi)*cos(d_kappa)) +
+        r_31*(sin(d_kappa)*sin(d_omega) - sin(d_phi)*cos(d_kappa)*cos(d_omega))) + (-Y_c +
+        Y_j)*(r_12*cos(d_kappa)*cos(d_phi) + r_22*(sin(d_kappa)*cos(d_omega) +
+        sin(d_omega)*sin(d_phi)*cos(d_kappa)) + r_32*(sin(d_kappa)*sin(d_omega) -
+        sin(d_phi)*cos(d_kappa)*cos(d_omega))) + (-Z_c + Z_j)*(r_13*cos(d_kappa)*cos(d_phi)
+        + r_23*(sin(d_kappa)*cos(d_omega) + sin(d_omega)*sin(d_phi)*cos(d_kappa)) +
+        r_33*(sin(d_kappa)*sin(d_omega) - sin(d_phi)*cos(d_kappa)*cos(d_omega))))/((-X_c +
+        X_j)*(r_11*sin(d_phi) - r_21*sin(d_omega)*cos(d_phi) + r_31*cos(d_omega)*cos(d_phi))
+        + (-Y_c + Y_j)*(r_12*sin(d_phi) - r_22*sin(d_omega)*cos(d_phi) +
+        r_32*cos(d_omega)*cos(d_phi)) + (-Z_c + Z_j)*(r_13*sin(d_phi) -
+        r_23*sin(d_omega)*cos(d_phi) + r_33*cos(d_omega)*cos(d_phi))) + x - x_0
+        F[1] = f*((-X_c + X_j)*(-r_11*sin(d_kappa)*cos(d_phi) +
+        r_21*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) + cos(d_kappa)*cos(d_omega)) +
+        r_31*(sin(d_kappa)*sin(d_phi)*cos(d_omega) + sin(d_omega)*cos(d_kappa))) + (-Y_c +
+        Y_j)*(-r_12*sin(d_kappa)*cos(d_phi) + r_22*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) +
+        cos(d_kappa)*cos(d_omega)) + r_32*(sin(d_kappa)*sin(d_phi)*cos(d_omega) +
+        sin(d_omega)*cos(d_kappa))) + (-Z_c + Z_j)*(-r_13*sin(d_kappa)*cos(d_phi) +
+        r_23*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) + cos(d_kappa)*cos(d_omega)) +
+        r_33*(sin(d_kappa)*sin(d_phi)*cos(d_omega) + sin(d_omega)*cos(d_kappa))))/((-X_c +
+        X_j)*(r_11*sin(d_phi) - r_21*sin(d_omega)*cos(d_phi) + r_31*cos(d_omega)*cos(d_phi))
+        + (-Y_c + Y_j)*(r_12*sin(d_phi) - r_22*sin(d_omega)*cos(d_phi) +
+        r_32*cos(d_omega)*cos(d_phi)) + (-Z_c + Z_j)*(r_13*sin(d_phi) -
+        r_23*sin(d_omega)*cos(d_phi) + r_33*cos(d_omega)*cos(d_phi))) + y - y_0
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    exterior_orientation = np.asarray(exterior_orientation, dtype=float)
+    object_point = np.asarray(object_point, dtype=float)
+    photo_coordinates = np.asarray(photo_coordinates, dtype=float)
+    interior_orientation = np.asarray(interior_orientation, dtype=float)
+    attitude = np.asarray(attitude, dtype=float)
+    d_omega = exterior_orientation[..., 0]
+    d_phi = exterior_orientation[..., 1]
+    d_kappa = exterior_orientation[..., 2]
+    X_c = exterior_orientation[..., 3]
+    Y_c = exterior_orientation[..., 4]
+    Z_c = exterior_orientation[..., 5]
+    X_j = object_point[..., 0]
+    Y_j = object_point[..., 1]
+    Z_j = object_point[..., 2]
+    x = photo_coordinates[..., 0]
+    y = photo_coordinates[..., 1]
+    f = interior_orientation[..., 0]
+    x_0 = interior_orientation[..., 1]
+    y_0 = interior_orientation[..., 2]
+    r_11 = attitude[..., 0]
+    r_12 = attitude[..., 1]
+    r_13 = attitude[..., 2]
+    r_21 = attitude[..., 3]
+    r_22 = attitude[..., 4]
+    r_23 = attitude[..., 5]
+    r_31 = attitude[..., 6]
+    r_32 = attitude[..., 7]
+    r_33 = attitude[..., 8]
+    shape = np.broadcast_shapes(exterior_orientation.shape[:-1], object_point.shape[:-1], photo_coordinates.shape[:-1], interior_orientation.shape[:-1], attitude.shape[:-1])
+    t0 = X_c - X_j
+    t1 = np.cos(d_kappa)
+    t2 = np.cos(d_phi)
+    t3 = r_11*t2
+    t4 = np.sin(d_kappa)
+    t5 = np.cos(d_omega)
+    t6 = t4*t5
+    t7 = np.sin(d_phi)
+    t8 = np.sin(d_omega)
+    t9 = t1*t8
+    t10 = t6 + t7*t9
+    t11 = t4*t8
+    t12 = t1*t5
+    t13 = t11 - t12*t7
+    t14 = r_21*t10 + r_31*t13 + t1*t3
+    t15 = Y_c - Y_j
+    t16 = r_12*t2
+    t17 = r_22*t10 + r_32*t13 + t1*t16
+    t18 = Z_c - Z_j
+    t19 = r_13*t2
+    t20 = r_23*t10 + r_33*t13 + t1*t19
+    t21 = t0*t14 + t15*t17 + t18*t20
+    t22 = t2*t5
+    t23 = t2*t8
+    t24 = r_11*t7 - r_21*t23 + r_31*t22
+    t25 = r_12*t7 - r_22*t23 + r_32*t22
+    t26 = r_13*t7 - r_23*t23 + r_33*t22
+    t27 = t0*t24 + t15*t25 + t18*t26
+    t28 = t27**(-1.0)
+    t29 = f*t28
+    t30 = t21*t29
+    t31 = t11*t7 - t12
+    t32 = t6*t7 + t9
+    t33 = r_21*t31 - r_31*t32 + t3*t4
+    t34 = r_22*t31 - r_32*t32 + t16*t4
+    t35 = r_23*t31 - r_33*t32 + t19*t4
+    t36 = -t0*t33 - t15*t34 - t18*t35
+    t37 = t29*t36
+    t38 = t21*t28
+    t39 = -t0
+    t40 = -t15
+    t41 = -t18
+    t42 = t2*(t39*(r_21*t5 + r_31*t8) + t40*(r_22*t5 + r_32*t8) + t41*(r_23*t5 + r_33*t8))
+    t43 = t7*t8
+    t44 = t5*t7
+    t45 = (t39*(r_21*t43 - r_31*t44 + t3) + t40*(r_22*t43 - r_32*t44 + t16) + t41*(r_23*t43 - r_33*t44 + t19))/t27**2
+    t46 = t14 - t24*t38
+    t47 = t17 - t25*t38
+    t48 = t20 - t26*t38
+    t49 = t28*t36
+    t50 = t24*t49 + t33
+    t51 = t25*t49 + t34
+    t52 = t26*t49 + t35
+    F = np.empty(shape + (2,))
+    F[..., 0] = t30 + x - x_0
+    F[..., 1] = t37 + y - y_0
+    J = {}
+    J['exterior_orientation'] = np.zeros(shape + (2, 6))
+    J['exterior_orientation'][..., 0, 0] = t29*(t0*(-r_21*t13 + r_31*t10) + t15*(-r_22*t13 + r_32*t10) + t18*(-r_23*t13 + r_33*t10) - t38*t42)
+    J['exterior_orientation'][..., 0, 1] = f*(-t1 + t21*t45)
+    J['exterior_orientation'][..., 0, 2] = t37
+    J['exterior_orientation'][..., 0, 3] = t29*t46
+    J['exterior_orientation'][..., 0, 4] = t29*t47
+    J['exterior_orientation'][..., 0, 5] = t29*t48
+    J['exterior_orientation'][..., 1, 0] = -t29*(t0*(r_21*t32 + r_31*t31) + t15*(r_22*t32 + r_32*t31) + t18*(r_23*t32 + r_33*t31) + t42*t49)
+    J['exterior_orientation'][..., 1, 1] = f*(t36*t45 + t4)
+    J['exterior_orientation'][..., 1, 2] = -t30
+    J['exterior_orientation'][..., 1, 3] = -t29*t50
+    J['exterior_orientation'][..., 1, 4] = -t29*t51
+    J['exterior_orientation'][..., 1, 5] = -t29*t52
+    J['object_point'] = np.zeros(shape + (2, 3))
+    J['object_point'][..., 0, 0] = -t29*t46
+    J['object_point'][..., 0, 1] = -t29*t47
+    J['object_point'][..., 0, 2] = -t29*t48
+    J['object_point'][..., 1, 0] = t29*t50
+    J['object_point'][..., 1, 1] = t29*t51
+    J['object_point'][..., 1, 2] = t29*t52
     J['photo_coordinates'] = np.zeros(shape + (2, 2))
     J['photo_coordinates'][..., 0, 0] = 1
     J['photo_coordinates'][..., 1, 1] = 1

@@ -35,6 +35,23 @@ SPECS = {'point_coordinates': {'eq': '1',
                        'generated': 'photolib.generated.datum.observed_exterior',
                        'note': '',
                        'printed': ''},
+ 'observed_exterior_increment': {'eq': '26',
+                                 'name': 'observed_exterior_increment',
+                                 'kind': 'observed',
+                                 'title': 'observed (approximate) exterior orientation of a photo, '
+                                          'attitude as a local increment',
+                                 'rows': 6,
+                                 'rank_per_instance': 6,
+                                 'blocks': [('exterior_orientation', 'exterior_orientation', 6),
+                                            ('exterior_observed', 'observation', 6),
+                                            ('attitude', 'constant', 9)],
+                                 'shared': 0,
+                                 'repeat': False,
+                                 'min_points': 0,
+                                 'count': '1 per observed parameter',
+                                 'generated': 'photolib.generated.datum.observed_exterior_increment',
+                                 'note': '',
+                                 'printed': ''},
  'point_similarity': {'eq': '1',
                       'name': 'point_similarity',
                       'kind': 'sequential',
@@ -71,6 +88,27 @@ SPECS = {'point_coordinates': {'eq': '1',
                                      'generated': 'photolib.generated.datum.exterior_orientation_similarity',
                                      'note': '',
                                      'printed': ''},
+ 'exterior_orientation_similarity_increment': {'eq': '1,26',
+                                               'name': 'exterior_orientation_similarity_increment',
+                                               'kind': 'sequential',
+                                               'title': "a photo's attitude increment and camera "
+                                                        'station under the similarity of Eq. (1)',
+                                               'rows': 6,
+                                               'rank_per_instance': 6,
+                                               'blocks': [('orientation', 'orientation', 7),
+                                                          ('exterior_orientation',
+                                                           'exterior_orientation',
+                                                           6),
+                                                          ('exterior_observed', 'observation', 6),
+                                                          ('reduction_point', 'constant', 3),
+                                                          ('attitude', 'constant', 9)],
+                                               'shared': 0,
+                                               'repeat': False,
+                                               'min_points': 0,
+                                               'count': '6 per photo',
+                                               'generated': 'photolib.generated.datum.exterior_orientation_similarity_increment',
+                                               'note': '',
+                                               'printed': ''},
  'sphere_similarity': {'eq': '1,50',
                        'name': 'sphere_similarity',
                        'kind': 'sequential',
@@ -212,6 +250,162 @@ def observed_exterior(exterior_orientation, exterior_observed):
     J['exterior_observed'][..., 0, 0] = -1
     J['exterior_observed'][..., 1, 1] = -1
     J['exterior_observed'][..., 2, 2] = -1
+    J['exterior_observed'][..., 3, 3] = -1
+    J['exterior_observed'][..., 4, 4] = -1
+    J['exterior_observed'][..., 5, 5] = -1
+    return F, J
+
+
+def observed_exterior_increment(exterior_orientation, exterior_observed, attitude):
+    """Eq. (26): observed (approximate) exterior orientation of a photo, attitude as a local
+    increment.
+
+    observed_exterior with the photo's attitude R = R(dtheta) R0 (R0 the current attitude,
+    r_11 .. r_33 row by row, dtheta the local increment of collinearity_increment): F =
+    (omega, phi, kappa of R, Xc, Yc, Zc) - observed values, the angle differences of omega
+    and kappa wrapped to (-pi, pi].  Its Jacobian with respect to dtheta at dtheta = 0 is
+    d(omega, phi, kappa)/d(dtheta): it also carries cofactors of the increment to omega,
+    phi, kappa.  Singular at phi = +-pi/2, where omega and kappa are not separately defined.
+
+    Blocks: exterior_orientation (exterior_orientation) = (d_omega, d_phi, d_kappa, X_c,
+    Y_c, Z_c); exterior_observed (observation) = (omega_o, phi_o, kappa_o, X_co, Y_co,
+    Z_co); attitude (constant) = (r_11, r_12, r_13, r_21, r_22, r_23, r_31, r_32, r_33).
+    Independent conditions: 1 per observed parameter.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = atan2((-r_12*sin(d_phi) + r_22*sin(d_omega)*cos(d_phi) -
+        r_32*cos(d_omega)*cos(d_phi))*cos(omega_o) - (r_13*sin(d_phi) -
+        r_23*sin(d_omega)*cos(d_phi) + r_33*cos(d_omega)*cos(d_phi))*sin(omega_o),
+        -(r_12*sin(d_phi) - r_22*sin(d_omega)*cos(d_phi) +
+        r_32*cos(d_omega)*cos(d_phi))*sin(omega_o) + (r_13*sin(d_phi) -
+        r_23*sin(d_omega)*cos(d_phi) + r_33*cos(d_omega)*cos(d_phi))*cos(omega_o))
+        F[1] = -phi_o + atan2(r_11*sin(d_phi) - r_21*sin(d_omega)*cos(d_phi) +
+        r_31*cos(d_omega)*cos(d_phi), sqrt((r_12*sin(d_phi) - r_22*sin(d_omega)*cos(d_phi) +
+        r_32*cos(d_omega)*cos(d_phi))**2 + (r_13*sin(d_phi) - r_23*sin(d_omega)*cos(d_phi) +
+        r_33*cos(d_omega)*cos(d_phi))**2))
+        F[2] = atan2((r_11*sin(d_kappa)*cos(d_phi) -
+        r_21*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) + cos(d_kappa)*cos(d_omega)) -
+        r_31*(sin(d_kappa)*sin(d_phi)*cos(d_omega) +
+        sin(d_omega)*cos(d_kappa)))*cos(kappa_o) - (r_11*cos(d_kappa)*cos(d_phi) +
+        r_21*(sin(d_kappa)*cos(d_omega) + sin(d_omega)*sin(d_phi)*cos(d_kappa)) +
+        r_31*(sin(d_kappa)*sin(d_omega) -
+        sin(d_phi)*cos(d_kappa)*cos(d_omega)))*sin(kappa_o), -(-r_11*sin(d_kappa)*cos(d_phi)
+        + r_21*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) + cos(d_kappa)*cos(d_omega)) +
+        r_31*(sin(d_kappa)*sin(d_phi)*cos(d_omega) +
+        sin(d_omega)*cos(d_kappa)))*sin(kappa_o) + (r_11*cos(d_kappa)*cos(d_phi) +
+        r_21*(sin(d_kappa)*cos(d_omega) + sin(d_omega)*sin(d_phi)*cos(d_kappa)) +
+        r_31*(sin(d_kappa)*sin(d_omega) -
+        sin(d_phi)*cos(d_kappa)*cos(d_omega)))*cos(kappa_o))
+        F[3] = X_c - X_co
+        F[4] = Y_c - Y_co
+        F[5] = Z_c - Z_co
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    exterior_orientation = np.asarray(exterior_orientation, dtype=float)
+    exterior_observed = np.asarray(exterior_observed, dtype=float)
+    attitude = np.asarray(attitude, dtype=float)
+    d_omega = exterior_orientation[..., 0]
+    d_phi = exterior_orientation[..., 1]
+    d_kappa = exterior_orientation[..., 2]
+    X_c = exterior_orientation[..., 3]
+    Y_c = exterior_orientation[..., 4]
+    Z_c = exterior_orientation[..., 5]
+    omega_o = exterior_observed[..., 0]
+    phi_o = exterior_observed[..., 1]
+    kappa_o = exterior_observed[..., 2]
+    X_co = exterior_observed[..., 3]
+    Y_co = exterior_observed[..., 4]
+    Z_co = exterior_observed[..., 5]
+    r_11 = attitude[..., 0]
+    r_12 = attitude[..., 1]
+    r_13 = attitude[..., 2]
+    r_21 = attitude[..., 3]
+    r_22 = attitude[..., 4]
+    r_23 = attitude[..., 5]
+    r_31 = attitude[..., 6]
+    r_32 = attitude[..., 7]
+    r_33 = attitude[..., 8]
+    shape = np.broadcast_shapes(exterior_orientation.shape[:-1], exterior_observed.shape[:-1], attitude.shape[:-1])
+    t0 = np.cos(omega_o)
+    t1 = np.sin(d_phi)
+    t2 = np.cos(d_omega)
+    t3 = np.cos(d_phi)
+    t4 = t2*t3
+    t5 = np.sin(d_omega)
+    t6 = t3*t5
+    t7 = r_12*t1 - r_22*t6 + r_32*t4
+    t8 = np.sin(omega_o)
+    t9 = r_13*t1 - r_23*t6 + r_33*t4
+    t10 = t0*t7 + t8*t9
+    t11 = -t0*t9 + t7*t8
+    t12 = -t11
+    t13 = r_11*t1 - r_21*t6 + r_31*t4
+    t14 = t7**2 + t9**2
+    t15 = np.sqrt(t14)
+    t16 = np.sin(kappa_o)
+    t17 = np.sin(d_kappa)
+    t18 = t17*t5
+    t19 = np.cos(d_kappa)
+    t20 = -t1*t19*t2 + t18
+    t21 = t17*t2
+    t22 = t19*t5
+    t23 = t1*t22 + t21
+    t24 = r_11*t3
+    t25 = r_21*t23 + t19*t24
+    t26 = r_31*t20 + t25
+    t27 = t16*t26
+    t28 = np.cos(kappa_o)
+    t29 = t17*t24
+    t30 = t1*t21 + t22
+    t31 = t1*t18 - t19*t2
+    t32 = -t31
+    t33 = r_21*t32 + r_31*t30 - t29
+    t34 = t27 + t28*t33
+    t35 = -t26*t28
+    t36 = r_21*t31 - r_31*t30 + t29
+    t37 = -t36
+    t38 = t16*t37
+    t39 = t35 + t38
+    t40 = t10**2
+    t41 = (t11**2 + t40)**(-1.0)
+    t42 = r_22*t2 + r_32*t5
+    t43 = r_23*t2 + r_33*t5
+    t44 = t1*t5
+    t45 = t1*t2
+    t46 = r_12*t3 + r_22*t44 - r_32*t45
+    t47 = r_13*t3 + r_23*t44 - r_33*t45
+    t48 = (t13**2 + t14)**(-1.0)
+    t49 = t15**(-1.0)
+    t50 = (t34**2 + t39**2)**(-1.0)
+    t51 = r_21*t20 - r_31*t23
+    t52 = r_21*t30
+    F = np.empty(shape + (6,))
+    F[..., 0] = np.arctan2(-t10, t12)
+    F[..., 1] = -phi_o + np.arctan2(t13, t15)
+    F[..., 2] = np.arctan2(-t34, -t39)
+    F[..., 3] = X_c - X_co
+    F[..., 4] = Y_c - Y_co
+    F[..., 5] = Z_c - Z_co
+    J = {}
+    J['exterior_orientation'] = np.zeros(shape + (6, 6))
+    J['exterior_orientation'][..., 0, 0] = -t3*t41*(t10*(t0*t43 - t42*t8) + t11*(t0*t42 + t43*t8))
+    J['exterior_orientation'][..., 0, 1] = t41*(-t10*(-t0*t47 + t46*t8) + t11*(t0*t46 + t47*t8))
+    J['exterior_orientation'][..., 1, 0] = t3*t48*(t13*t49*(t42*t7 + t43*t9) - t15*(r_21*t2 + r_31*t5))
+    J['exterior_orientation'][..., 1, 1] = t48*(-t13*t49*(t46*t7 + t47*t9) + t15*(r_21*t44 - r_31*t45 + t24))
+    J['exterior_orientation'][..., 2, 0] = t50*(t34*(t16*(r_31*t31 + t52) - t28*t51) + t39*(-t16*t51 + t28*(r_31*t32 - t52)))
+    J['exterior_orientation'][..., 2, 1] = t13*t50*(-t34*(t16*t17 + t19*t28) + t39*(-t16*t19 + t17*t28))
+    J['exterior_orientation'][..., 2, 2] = t50*(t34*(t16*t26 - t28*t36) + t39*(t28*(-r_31*t20 - t25) + t38))
+    J['exterior_orientation'][..., 3, 3] = 1
+    J['exterior_orientation'][..., 4, 4] = 1
+    J['exterior_orientation'][..., 5, 5] = 1
+    J['exterior_observed'] = np.zeros(shape + (6, 6))
+    J['exterior_observed'][..., 0, 0] = t41*(t11*t12 - t40)
+    J['exterior_observed'][..., 1, 1] = -1
+    J['exterior_observed'][..., 2, 2] = t50*(-t34*(t27 + t28*t37) + t39*(-t16*t33 - t35))
     J['exterior_observed'][..., 3, 3] = -1
     J['exterior_observed'][..., 4, 4] = -1
     J['exterior_observed'][..., 5, 5] = -1
@@ -540,6 +734,390 @@ def exterior_orientation_similarity(orientation, exterior_orientation, exterior_
     J['exterior_orientation'][..., 5, 3] = s*t6
     J['exterior_orientation'][..., 5, 4] = -s*t21
     J['exterior_orientation'][..., 5, 5] = s*t22
+    J['exterior_observed'] = np.zeros(shape + (6, 6))
+    J['exterior_observed'][..., 0, 0] = -1
+    J['exterior_observed'][..., 1, 1] = -1
+    J['exterior_observed'][..., 2, 2] = -1
+    J['exterior_observed'][..., 3, 3] = -1
+    J['exterior_observed'][..., 4, 4] = -1
+    J['exterior_observed'][..., 5, 5] = -1
+    return F, J
+
+
+def exterior_orientation_similarity_increment(orientation, exterior_orientation, exterior_observed, reduction_point, attitude):
+    """Eq. (1,26): a photo's attitude increment and camera station under the similarity of Eq.
+    (1).
+
+    exterior_orientation_similarity in the increment form of collinearity_increment: the
+    attitude R(dtheta) R0 becomes M' = R(dtheta) R0 R^T = R(dtheta') R0, so the increment
+    after the similarity is dtheta' = opk(R(dtheta) R0 R^T R0^T); the camera station moves
+    like a point.  At the identity and dtheta = 0, J['orientation'] is the 6 x 7 block of a
+    photo in the datum matrix G at any attitude R0.
+
+    Blocks: orientation (orientation) = (s, Omega, Phi, Kappa, C_x, C_y, C_z);
+    exterior_orientation (exterior_orientation) = (d_omega, d_phi, d_kappa, X_c, Y_c, Z_c);
+    exterior_observed (observation) = (omega_o, phi_o, kappa_o, X_co, Y_co, Z_co);
+    reduction_point (constant) = (X_r, Y_r, Z_r); attitude (constant) = (r_11, r_12, r_13,
+    r_21, r_22, r_23, r_31, r_32, r_33).
+    Independent conditions: 6 per photo.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = -omega_o + atan2(-r_21*((sin(Kappa)*sin(Omega) -
+        sin(Phi)*cos(Kappa)*cos(Omega))*(r_13*sin(d_phi) - r_23*sin(d_omega)*cos(d_phi) +
+        r_33*cos(d_omega)*cos(d_phi)) + (sin(Kappa)*cos(Omega) +
+        sin(Omega)*sin(Phi)*cos(Kappa))*(r_12*sin(d_phi) - r_22*sin(d_omega)*cos(d_phi) +
+        r_32*cos(d_omega)*cos(d_phi)) + (r_11*sin(d_phi) - r_21*sin(d_omega)*cos(d_phi) +
+        r_31*cos(d_omega)*cos(d_phi))*cos(Kappa)*cos(Phi)) -
+        r_22*((-sin(Kappa)*sin(Omega)*sin(Phi) + cos(Kappa)*cos(Omega))*(r_12*sin(d_phi) -
+        r_22*sin(d_omega)*cos(d_phi) + r_32*cos(d_omega)*cos(d_phi)) +
+        (sin(Kappa)*sin(Phi)*cos(Omega) + sin(Omega)*cos(Kappa))*(r_13*sin(d_phi) -
+        r_23*sin(d_omega)*cos(d_phi) + r_33*cos(d_omega)*cos(d_phi)) - (r_11*sin(d_phi) -
+        r_21*sin(d_omega)*cos(d_phi) + r_31*cos(d_omega)*cos(d_phi))*sin(Kappa)*cos(Phi)) -
+        r_23*((r_11*sin(d_phi) - r_21*sin(d_omega)*cos(d_phi) +
+        r_31*cos(d_omega)*cos(d_phi))*sin(Phi) - (r_12*sin(d_phi) -
+        r_22*sin(d_omega)*cos(d_phi) + r_32*cos(d_omega)*cos(d_phi))*sin(Omega)*cos(Phi) +
+        (r_13*sin(d_phi) - r_23*sin(d_omega)*cos(d_phi) +
+        r_33*cos(d_omega)*cos(d_phi))*cos(Omega)*cos(Phi)), r_31*((sin(Kappa)*sin(Omega) -
+        sin(Phi)*cos(Kappa)*cos(Omega))*(r_13*sin(d_phi) - r_23*sin(d_omega)*cos(d_phi) +
+        r_33*cos(d_omega)*cos(d_phi)) + (sin(Kappa)*cos(Omega) +
+        sin(Omega)*sin(Phi)*cos(Kappa))*(r_12*sin(d_phi) - r_22*sin(d_omega)*cos(d_phi) +
+        r_32*cos(d_omega)*cos(d_phi)) + (r_11*sin(d_phi) - r_21*sin(d_omega)*cos(d_phi) +
+        r_31*cos(d_omega)*cos(d_phi))*cos(Kappa)*cos(Phi)) +
+        r_32*((-sin(Kappa)*sin(Omega)*sin(Phi) + cos(Kappa)*cos(Omega))*(r_12*sin(d_phi) -
+        r_22*sin(d_omega)*cos(d_phi) + r_32*cos(d_omega)*cos(d_phi)) +
+        (sin(Kappa)*sin(Phi)*cos(Omega) + sin(Omega)*cos(Kappa))*(r_13*sin(d_phi) -
+        r_23*sin(d_omega)*cos(d_phi) + r_33*cos(d_omega)*cos(d_phi)) - (r_11*sin(d_phi) -
+        r_21*sin(d_omega)*cos(d_phi) + r_31*cos(d_omega)*cos(d_phi))*sin(Kappa)*cos(Phi)) +
+        r_33*((r_11*sin(d_phi) - r_21*sin(d_omega)*cos(d_phi) +
+        r_31*cos(d_omega)*cos(d_phi))*sin(Phi) - (r_12*sin(d_phi) -
+        r_22*sin(d_omega)*cos(d_phi) + r_32*cos(d_omega)*cos(d_phi))*sin(Omega)*cos(Phi) +
+        (r_13*sin(d_phi) - r_23*sin(d_omega)*cos(d_phi) +
+        r_33*cos(d_omega)*cos(d_phi))*cos(Omega)*cos(Phi)))
+        F[1] = -phi_o + asin(r_11*((sin(Kappa)*sin(Omega) -
+        sin(Phi)*cos(Kappa)*cos(Omega))*(r_13*sin(d_phi) - r_23*sin(d_omega)*cos(d_phi) +
+        r_33*cos(d_omega)*cos(d_phi)) + (sin(Kappa)*cos(Omega) +
+        sin(Omega)*sin(Phi)*cos(Kappa))*(r_12*sin(d_phi) - r_22*sin(d_omega)*cos(d_phi) +
+        r_32*cos(d_omega)*cos(d_phi)) + (r_11*sin(d_phi) - r_21*sin(d_omega)*cos(d_phi) +
+        r_31*cos(d_omega)*cos(d_phi))*cos(Kappa)*cos(Phi)) +
+        r_12*((-sin(Kappa)*sin(Omega)*sin(Phi) + cos(Kappa)*cos(Omega))*(r_12*sin(d_phi) -
+        r_22*sin(d_omega)*cos(d_phi) + r_32*cos(d_omega)*cos(d_phi)) +
+        (sin(Kappa)*sin(Phi)*cos(Omega) + sin(Omega)*cos(Kappa))*(r_13*sin(d_phi) -
+        r_23*sin(d_omega)*cos(d_phi) + r_33*cos(d_omega)*cos(d_phi)) - (r_11*sin(d_phi) -
+        r_21*sin(d_omega)*cos(d_phi) + r_31*cos(d_omega)*cos(d_phi))*sin(Kappa)*cos(Phi)) +
+        r_13*((r_11*sin(d_phi) - r_21*sin(d_omega)*cos(d_phi) +
+        r_31*cos(d_omega)*cos(d_phi))*sin(Phi) - (r_12*sin(d_phi) -
+        r_22*sin(d_omega)*cos(d_phi) + r_32*cos(d_omega)*cos(d_phi))*sin(Omega)*cos(Phi) +
+        (r_13*sin(d_phi) - r_23*sin(d_omega)*cos(d_phi) +
+        r_33*cos(d_omega)*cos(d_phi))*cos(Omega)*cos(Phi)))
+        F[2] = -kappa_o + atan2(-r_11*((sin(Kappa)*sin(Omega) -
+        sin(Phi)*cos(Kappa)*cos(Omega))*(-r_13*sin(d_kappa)*cos(d_phi) +
+        r_23*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) + cos(d_kappa)*cos(d_omega)) +
+        r_33*(sin(d_kappa)*sin(d_phi)*cos(d_omega) + sin(d_omega)*cos(d_kappa))) +
+        (sin(Kappa)*cos(Omega) +
+        sin(Omega)*sin(Phi)*cos(Kappa))*(-r_12*sin(d_kappa)*cos(d_phi) +
+        r_22*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) + cos(d_kappa)*cos(d_omega)) +
+        r_32*(sin(d_kappa)*sin(d_phi)*cos(d_omega) + sin(d_omega)*cos(d_kappa))) +
+        (-r_11*sin(d_kappa)*cos(d_phi) + r_21*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) +
+        cos(d_kappa)*cos(d_omega)) + r_31*(sin(d_kappa)*sin(d_phi)*cos(d_omega) +
+        sin(d_omega)*cos(d_kappa)))*cos(Kappa)*cos(Phi)) -
+        r_12*((-sin(Kappa)*sin(Omega)*sin(Phi) +
+        cos(Kappa)*cos(Omega))*(-r_12*sin(d_kappa)*cos(d_phi) +
+        r_22*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) + cos(d_kappa)*cos(d_omega)) +
+        r_32*(sin(d_kappa)*sin(d_phi)*cos(d_omega) + sin(d_omega)*cos(d_kappa))) +
+        (sin(Kappa)*sin(Phi)*cos(Omega) +
+        sin(Omega)*cos(Kappa))*(-r_13*sin(d_kappa)*cos(d_phi) +
+        r_23*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) + cos(d_kappa)*cos(d_omega)) +
+        r_33*(sin(d_kappa)*sin(d_phi)*cos(d_omega) + sin(d_omega)*cos(d_kappa))) -
+        (-r_11*sin(d_kappa)*cos(d_phi) + r_21*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) +
+        cos(d_kappa)*cos(d_omega)) + r_31*(sin(d_kappa)*sin(d_phi)*cos(d_omega) +
+        sin(d_omega)*cos(d_kappa)))*sin(Kappa)*cos(Phi)) -
+        r_13*((-r_11*sin(d_kappa)*cos(d_phi) + r_21*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) +
+        cos(d_kappa)*cos(d_omega)) + r_31*(sin(d_kappa)*sin(d_phi)*cos(d_omega) +
+        sin(d_omega)*cos(d_kappa)))*sin(Phi) - (-r_12*sin(d_kappa)*cos(d_phi) +
+        r_22*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) + cos(d_kappa)*cos(d_omega)) +
+        r_32*(sin(d_kappa)*sin(d_phi)*cos(d_omega) +
+        sin(d_omega)*cos(d_kappa)))*sin(Omega)*cos(Phi) + (-r_13*sin(d_kappa)*cos(d_phi) +
+        r_23*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) + cos(d_kappa)*cos(d_omega)) +
+        r_33*(sin(d_kappa)*sin(d_phi)*cos(d_omega) +
+        sin(d_omega)*cos(d_kappa)))*cos(Omega)*cos(Phi)), r_11*((sin(Kappa)*sin(Omega) -
+        sin(Phi)*cos(Kappa)*cos(Omega))*(r_13*cos(d_kappa)*cos(d_phi) +
+        r_23*(sin(d_kappa)*cos(d_omega) + sin(d_omega)*sin(d_phi)*cos(d_kappa)) +
+        r_33*(sin(d_kappa)*sin(d_omega) - sin(d_phi)*cos(d_kappa)*cos(d_omega))) +
+        (sin(Kappa)*cos(Omega) +
+        sin(Omega)*sin(Phi)*cos(Kappa))*(r_12*cos(d_kappa)*cos(d_phi) +
+        r_22*(sin(d_kappa)*cos(d_omega) + sin(d_omega)*sin(d_phi)*cos(d_kappa)) +
+        r_32*(sin(d_kappa)*sin(d_omega) - sin(d_phi)*cos(d_kappa)*cos(d_omega))) +
+        (r_11*cos(d_kappa)*cos(d_phi) + r_21*(sin(d_kappa)*cos(d_omega) +
+        sin(d_omega)*sin(d_phi)*cos(d_kappa)) + r_31*(sin(d_kappa)*sin(d_omega) -
+        sin(d_phi)*cos(d_kappa)*cos(d_omega)))*cos(Kappa)*cos(Phi)) +
+        r_12*((-sin(Kappa)*sin(Omega)*sin(Phi) +
+        cos(Kappa)*cos(Omega))*(r_12*cos(d_kappa)*cos(d_phi) +
+        r_22*(sin(d_kappa)*cos(d_omega) + sin(d_omega)*sin(d_phi)*cos(d_kappa)) +
+        r_32*(sin(d_kappa)*sin(d_omega) - sin(d_phi)*cos(d_kappa)*cos(d_omega))) +
+        (sin(Kappa)*sin(Phi)*cos(Omega) +
+        sin(Omega)*cos(Kappa))*(r_13*cos(d_kappa)*cos(d_phi) +
+        r_23*(sin(d_kappa)*cos(d_omega) + sin(d_omega)*sin(d_phi)*cos(d_kappa)) +
+        r_33*(sin(d_kappa)*sin(d_omega) - sin(d_phi)*cos(d_kappa)*cos(d_omega))) -
+        (r_11*cos(d_kappa)*cos(d_phi) + r_21*(sin(d_kappa)*cos(d_omega) +
+        sin(d_omega)*sin(d_phi)*cos(d_kappa)) + r_31*(sin(d_kappa)*sin(d_omega) -
+        sin(d_phi)*cos(d_kappa)*cos(d_omega)))*sin(Kappa)*cos(Phi)) +
+        r_13*((r_11*cos(d_kappa)*cos(d_phi) + r_21*(sin(d_kappa)*cos(d_omega) +
+        sin(d_omega)*sin(d_phi)*cos(d_kappa)) + r_31*(sin(d_kappa)*sin(d_omega) -
+        sin(d_phi)*cos(d_kappa)*cos(d_omega)))*sin(Phi) - (r_12*cos(d_kappa)*cos(d_phi) +
+        r_22*(sin(d_kappa)*cos(d_omega) + sin(d_omega)*sin(d_phi)*cos(d_kappa)) +
+        r_32*(sin(d_kappa)*sin(d_omega) -
+        sin(d_phi)*cos(d_kappa)*cos(d_omega)))*sin(Omega)*cos(Phi) +
+        (r_13*cos(d_kappa)*cos(d_phi) + r_23*(sin(d_kappa)*cos(d_omega) +
+        sin(d_omega)*sin(d_phi)*cos(d_kappa)) + r_33*(sin(d_kappa)*sin(d_omega) -
+        sin(d_phi)*cos(d_kappa)*cos(d_omega)))*cos(Omega)*cos(Phi)))
+        F[3] = C_x - X_co + X_r + s*(X_c - X_r)*cos(Kappa)*cos(Phi) + s*(Y_c -
+        Y_r)*(sin(Kappa)*cos(Omega) + sin(Omega)*sin(Phi)*cos(Kappa)) + s*(Z_c -
+        Z_r)*(sin(Kappa)*sin(Omega) - sin(Phi)*cos(Kappa)*cos(Omega))
+        F[4] = C_y - Y_co + Y_r - s*(X_c - X_r)*sin(Kappa)*cos(Phi) + s*(Y_c -
+        Y_r)*(-sin(Kappa)*sin(Omega)*sin(Phi) + cos(Kappa)*cos(Omega)) + s*(Z_c -
+        Z_r)*(sin(Kappa)*sin(Phi)*cos(Omega) + sin(Omega)*cos(Kappa))
+        F[5] = C_z - Z_co + Z_r + s*(X_c - X_r)*sin(Phi) - s*(Y_c - Y_r)*sin(Omega)*cos(Phi)
+        + s*(Z_c - Z_r)*cos(Omega)*cos(Phi)
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    orientation = np.asarray(orientation, dtype=float)
+    exterior_orientation = np.asarray(exterior_orientation, dtype=float)
+    exterior_observed = np.asarray(exterior_observed, dtype=float)
+    reduction_point = np.asarray(reduction_point, dtype=float)
+    attitude = np.asarray(attitude, dtype=float)
+    s = orientation[..., 0]
+    Omega = orientation[..., 1]
+    Phi = orientation[..., 2]
+    Kappa = orientation[..., 3]
+    C_x = orientation[..., 4]
+    C_y = orientation[..., 5]
+    C_z = orientation[..., 6]
+    d_omega = exterior_orientation[..., 0]
+    d_phi = exterior_orientation[..., 1]
+    d_kappa = exterior_orientation[..., 2]
+    X_c = exterior_orientation[..., 3]
+    Y_c = exterior_orientation[..., 4]
+    Z_c = exterior_orientation[..., 5]
+    omega_o = exterior_observed[..., 0]
+    phi_o = exterior_observed[..., 1]
+    kappa_o = exterior_observed[..., 2]
+    X_co = exterior_observed[..., 3]
+    Y_co = exterior_observed[..., 4]
+    Z_co = exterior_observed[..., 5]
+    X_r = reduction_point[..., 0]
+    Y_r = reduction_point[..., 1]
+    Z_r = reduction_point[..., 2]
+    r_11 = attitude[..., 0]
+    r_12 = attitude[..., 1]
+    r_13 = attitude[..., 2]
+    r_21 = attitude[..., 3]
+    r_22 = attitude[..., 4]
+    r_23 = attitude[..., 5]
+    r_31 = attitude[..., 6]
+    r_32 = attitude[..., 7]
+    r_33 = attitude[..., 8]
+    shape = np.broadcast_shapes(orientation.shape[:-1], exterior_orientation.shape[:-1], exterior_observed.shape[:-1], reduction_point.shape[:-1], attitude.shape[:-1])
+    t0 = np.sin(Kappa)
+    t1 = np.cos(Phi)
+    t2 = np.sin(d_phi)
+    t3 = np.cos(d_omega)
+    t4 = np.cos(d_phi)
+    t5 = t3*t4
+    t6 = np.sin(d_omega)
+    t7 = t4*t6
+    t8 = r_11*t2 - r_21*t7 + r_31*t5
+    t9 = t1*t8
+    t10 = t0*t9
+    t11 = np.sin(Omega)
+    t12 = np.cos(Kappa)
+    t13 = t11*t12
+    t14 = np.sin(Phi)
+    t15 = np.cos(Omega)
+    t16 = t0*t15
+    t17 = t13 + t14*t16
+    t18 = r_13*t2 - r_23*t7 + r_33*t5
+    t19 = t0*t11
+    t20 = -t12*t15 + t14*t19
+    t21 = -t20
+    t22 = r_12*t2 - r_22*t7 + r_32*t5
+    t23 = -t10 + t17*t18 + t21*t22
+    t24 = -t12*t14*t15 + t19
+    t25 = t13*t14 + t16
+    t26 = t12*t9 + t22*t25
+    t27 = t18*t24 + t26
+    t28 = t1*t15
+    t29 = t1*t11
+    t30 = t14*t8 + t18*t28 - t22*t29
+    t31 = r_21*t27 + r_23*t30
+    t32 = r_22*t23 + t31
+    t33 = t10 - t17*t18 + t20*t22
+    t34 = -t33
+    t35 = r_31*t27 + r_33*t30
+    t36 = r_32*t34 + t35
+    t37 = r_11*t27
+    t38 = r_13*t30 + t37
+    t39 = np.sin(d_kappa)
+    t40 = r_11*t4
+    t41 = t39*t40
+    t42 = np.cos(d_kappa)
+    t43 = t42*t6
+    t44 = t3*t39
+    t45 = t2*t44 + t43
+    t46 = t39*t6
+    t47 = t2*t46 - t3*t42
+    t48 = -t47
+    t49 = r_21*t48 + r_31*t45 - t41
+    t50 = r_13*t4
+    t51 = t39*t50
+    t52 = r_23*t48 + r_33*t45 - t51
+    t53 = r_12*t4
+    t54 = t39*t53
+    t55 = r_22*t48 + r_32*t45 - t54
+    t56 = t14*t49 + t28*t52 - t29*t55
+    t57 = t1*t49
+    t58 = t12*t57 + t25*t55
+    t59 = -t0*t57 + t17*t52 + t21*t55
+    t60 = r_11*(t24*t52 + t58) + r_12*t59 + r_13*t56
+    t61 = t2*t43 + t44
+    t62 = -t2*t3*t42 + t46
+    t63 = r_21*t61 + r_31*t62 + t40*t42
+    t64 = t1*t63
+    t65 = r_22*t61 + r_32*t62 + t42*t53
+    t66 = r_23*t61 + r_33*t62 + t42*t50
+    t67 = t0*t64 - t17*t66 + t20*t65
+    t68 = -t67
+    t69 = t12*t64 + t24*t66 + t25*t65
+    t70 = r_11*t69
+    t71 = t14*t63 + t28*t66 - t29*t65
+    t72 = r_13*t71 + t70
+    t73 = r_12*t68 + t72
+    t74 = X_c - X_r
+    t75 = t1*t74
+    t76 = t12*t75
+    t77 = Y_c - Y_r
+    t78 = t25*t77
+    t79 = Z_c - Z_r
+    t80 = t24*t79
+    t81 = t0*t75
+    t82 = t20*t77
+    t83 = t14*t74
+    t84 = t28*t79
+    t85 = (t32**2 + t36**2)**(-1.0)
+    t86 = t1*(t11*t18 + t15*t22)
+    t87 = -t24
+    t88 = t17*t22
+    t89 = t18*t20 + t88
+    t90 = -t18*t25 + t22*t24
+    t91 = r_22*t34 + t31
+    t92 = -r_32*t33 + t35
+    t93 = (t91**2 + t92**2)**(-1.0)
+    t94 = t11*t14
+    t95 = t14*t15
+    t96 = -t18*t95 + t22*t94 + t9
+    t97 = t0*t30
+    t98 = t12*t30
+    t99 = -r_22*t33 + t31
+    t100 = r_12*t23 + t38
+    t101 = 1/np.sqrt(1 - t100**2)
+    t102 = (t60**2 + t73**2)**(-1.0)
+    t103 = r_13*t1
+    t104 = r_21*t47 - r_31*t45 + t41
+    t105 = -t104
+    t106 = r_23*t47 - r_33*t45 + t51
+    t107 = -t106
+    t108 = r_22*t47 - r_32*t45 + t54
+    t109 = -t108
+    t110 = t105*t14 + t107*t28 - t109*t29
+    t111 = t1*t105
+    t112 = t0*t111 - t107*t17 + t109*t20
+    t113 = r_11*(t107*t24 + t109*t25 + t111*t12) - r_12*t112 + r_13*t110
+    t114 = r_12*t67
+    t115 = -t114 + t72
+    t116 = (t113**2 + t115**2)**(-1.0)
+    t117 = r_12*t0
+    t118 = r_11*t12
+    t119 = t1*t12
+    t120 = -r_11*(t104*t119 + t106*t24 + t108*t25) - r_12*t112 + r_13*(t1*t108*t11 - t104*t14 - t106*t28)
+    t121 = t76 + t78 + t80
+    t122 = -t1*t11*t77 + t83 + t84
+    t123 = t17*t79 - t81 - t82
+    t124 = s*t0
+    t125 = r_21*t3 + r_31*t6
+    t126 = r_23*t3 + r_33*t6
+    t127 = r_22*t3 + r_32*t6
+    t128 = -t1*t11*t127 + t125*t14 + t126*t28
+    t129 = -t128
+    t130 = t119*t125 + t126*t24 + t127*t25
+    t131 = t0*t1
+    t132 = t126*t17
+    t133 = t125*t131 + t127*t20 - t132
+    t134 = t2*t6
+    t135 = t2*t3
+    t136 = r_21*t134 - r_31*t135 + t40
+    t137 = r_23*t134 - r_33*t135 + t50
+    t138 = r_22*t134 - r_32*t135 + t53
+    t139 = t136*t14 + t137*t28 - t138*t29
+    t140 = t119*t136 + t137*t24 + t138*t25
+    t141 = t131*t136 - t137*t17 + t138*t20
+    t142 = r_21*t45 + r_31*t47
+    t143 = r_23*t45 + r_33*t47
+    t144 = r_22*t45 + r_32*t47
+    t145 = r_21*t62 - r_31*t61
+    t146 = r_23*t62 - r_33*t61
+    t147 = r_22*t62 - r_32*t61
+    F = np.empty(shape + (6,))
+    F[..., 0] = -omega_o + np.arctan2(-t32, t36)
+    F[..., 1] = -phi_o + np.arcsin(r_12*t34 + t38)
+    F[..., 2] = -kappa_o + np.arctan2(-t60, t73)
+    F[..., 3] = C_x - X_co + X_r + s*t76 + s*t78 + s*t80
+    F[..., 4] = C_y - Y_co + Y_r + s*t17*t79 - s*t81 - s*t82
+    F[..., 5] = C_z - Z_co + Z_r - s*t29*t77 + s*t83 + s*t84
+    J = {}
+    J['orientation'] = np.zeros(shape + (6, 7))
+    J['orientation'][..., 0, 1] = t85*(-t36*(r_21*(t18*t25 + t22*t87) + r_22*(t18*t21 - t88) - r_23*t86) + t91*(-r_31*t90 - r_32*t89 - r_33*t86))
+    J['orientation'][..., 0, 2] = t93*(-t92*(-r_21*t98 + r_22*t97 + r_23*t96) + t99*(-r_31*t98 + r_32*t97 + r_33*t96))
+    J['orientation'][..., 0, 3] = t85*(-t36*(r_21*t23 + r_22*(t18*t87 - t26)) + t91*(r_31*t34 - r_32*t27))
+    J['orientation'][..., 1, 1] = -t101*(r_11*t90 + r_12*t89 + r_13*t86)
+    J['orientation'][..., 1, 2] = t101*(-r_11*t98 + r_12*t97 + r_13*t96)
+    J['orientation'][..., 1, 3] = -t101*(r_11*t33 + r_12*t27)
+    J['orientation'][..., 2, 1] = t102*(t113*(r_11*(-t24*t65 + t25*t66) - r_12*(t17*t65 + t20*t66) - t103*(t11*t66 + t15*t65)) - t73*(r_11*(t25*t52 + t55*t87) + r_12*(-t17*t55 + t21*t52) - t103*(t11*t52 + t15*t55)))
+    J['orientation'][..., 2, 2] = t116*(-t115*(r_13*(-t107*t95 + t109*t94 + t111) + t110*t117 - t118*t56) + t120*(r_13*(t64 + t65*t94 - t66*t95) + t117*t71 - t118*t71))
+    J['orientation'][..., 2, 3] = t102*(t113*(r_11*t68 - r_12*t69) - t73*(r_11*t59 + r_12*(t52*t87 - t58)))
+    J['orientation'][..., 3, 0] = t121
+    J['orientation'][..., 3, 1] = s*(-t24*t77 + t25*t79)
+    J['orientation'][..., 3, 2] = -s*t12*t122
+    J['orientation'][..., 3, 3] = s*t123
+    J['orientation'][..., 3, 4] = 1
+    J['orientation'][..., 4, 0] = t123
+    J['orientation'][..., 4, 1] = -s*(t17*t77 + t20*t79)
+    J['orientation'][..., 4, 2] = t122*t124
+    J['orientation'][..., 4, 3] = -s*t121
+    J['orientation'][..., 4, 5] = 1
+    J['orientation'][..., 5, 0] = t122
+    J['orientation'][..., 5, 1] = -s*t1*(t11*t79 + t15*t77)
+    J['orientation'][..., 5, 2] = s*(t75 + t77*t94 - t79*t95)
+    J['orientation'][..., 5, 6] = 1
+    J['exterior_orientation'] = np.zeros(shape + (6, 6))
+    J['exterior_orientation'][..., 0, 0] = t4*t85*(-t36*(-r_21*t130 + r_22*(t0*t1*t125 - t127*t21 - t132) + r_23*t129) + t91*(-r_31*t130 + r_32*t133 + r_33*t129))
+    J['exterior_orientation'][..., 0, 1] = t93*(-t92*(r_21*t140 - r_22*t141 + r_23*t139) + t99*(r_31*t140 - r_32*t141 + r_33*t139))
+    J['exterior_orientation'][..., 1, 0] = t101*t4*(-r_11*t130 + r_12*t133 - r_13*t128)
+    J['exterior_orientation'][..., 1, 1] = t101*(r_11*t140 - r_12*t141 + r_13*t139)
+    J['exterior_orientation'][..., 2, 0] = t116*(-t115*(-r_11*(t119*t142 + t143*t24 + t144*t25) + r_12*(t131*t142 - t143*t17 + t144*t20) + r_13*(t1*t11*t144 - t14*t142 - t143*t28)) + t120*(-r_11*(t119*t145 + t146*t24 + t147*t25) - r_12*(-t131*t145 + t146*t17 - t147*t20) + r_13*(t1*t11*t147 - t14*t145 - t146*t28)))
+    J['exterior_orientation'][..., 2, 1] = t102*(-t100*t39*t73 + t113*t42*(r_12*t33 - r_13*t30 - t37))
+    J['exterior_orientation'][..., 2, 2] = t116*(-t115*(-r_13*t71 + t114 - t70) + t120**2)
+    J['exterior_orientation'][..., 3, 3] = s*t119
+    J['exterior_orientation'][..., 3, 4] = s*t25
+    J['exterior_orientation'][..., 3, 5] = s*t24
+    J['exterior_orientation'][..., 4, 3] = -t1*t124
+    J['exterior_orientation'][..., 4, 4] = -s*t20
+    J['exterior_orientation'][..., 4, 5] = s*t17
+    J['exterior_orientation'][..., 5, 3] = s*t14
+    J['exterior_orientation'][..., 5, 4] = -s*t29
+    J['exterior_orientation'][..., 5, 5] = s*t28
     J['exterior_observed'] = np.zeros(shape + (6, 6))
     J['exterior_observed'][..., 0, 0] = -1
     J['exterior_observed'][..., 1, 1] = -1

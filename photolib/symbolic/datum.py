@@ -13,6 +13,7 @@ datum matrix G (unknowns x 7).
 """
 import sympy as sp
 
+from .collinearity import attitude, attitude_matrix, exterior_increment
 from .core import Block, Condition, point
 from .rotation import R_opk
 from .shapes import circle, sphere
@@ -42,6 +43,19 @@ def _opk(M):
     return [sp.atan2(-M[2, 1], M[2, 2]), sp.asin(M[2, 0]), sp.atan2(-M[1, 0], M[0, 0])]
 
 
+def _opk_minus_observed(M, observed):
+    """(omega, phi, kappa) of M minus observed angles, omega and kappa wrapped to (-pi, pi].
+
+    omega = atan2(-M32, M33), phi = atan2(M31, hypot(M32, M33)), kappa =
+    atan2(-M21, M11) (photolib.rotation.opk_from_matrix); the differences
+    omega - omega_o are written atan2(sin, cos) so that no 2 pi jump occurs.
+    """
+    w, p, k = observed
+    return [sp.atan2(-M[2, 1] * sp.cos(w) - M[2, 2] * sp.sin(w), M[2, 2] * sp.cos(w) - M[2, 1] * sp.sin(w)),
+            sp.atan2(M[2, 0], sp.sqrt(M[2, 1] ** 2 + M[2, 2] ** 2)) - p,
+            sp.atan2(-M[1, 0] * sp.cos(k) - M[0, 0] * sp.sin(k), M[0, 0] * sp.cos(k) - M[1, 0] * sp.sin(k))]
+
+
 def _point_coordinates():
     F = sp.Matrix(object_point.symbols) - sp.Matrix(coordinates.symbols)
     return Condition(
@@ -69,6 +83,25 @@ def _observed_exterior():
     )
 
 
+def _observed_exterior_increment():
+    observed = exterior_observed.symbols
+    angles = _opk_minus_observed(attitude_matrix(), observed[:3])
+    F = sp.Matrix(angles + [exterior_increment.symbols[3 + c] - observed[3 + c] for c in range(3)])
+    return Condition(
+        eq="26", name="observed_exterior_increment", family="datum", kind="observed",
+        title="observed (approximate) exterior orientation of a photo, attitude as a local increment",
+        blocks=[exterior_increment, exterior_observed, attitude], expression=F,
+        count="1 per observed parameter", independent=lambda n: 6, min_points=0,
+        doc=("observed_exterior with the photo's attitude R = R(dtheta) R0 (R0 the current "
+             "attitude, r_11 .. r_33 row by row, dtheta the local increment of "
+             "collinearity_increment): F = (omega, phi, kappa of R, Xc, Yc, Zc) - observed "
+             "values, the angle differences of omega and kappa wrapped to (-pi, pi].  Its "
+             "Jacobian with respect to dtheta at dtheta = 0 is d(omega, phi, kappa)/d(dtheta): "
+             "it also carries cofactors of the increment to omega, phi, kappa.  Singular at "
+             "phi = +-pi/2, where omega and kappa are not separately defined."),
+    )
+
+
 def _exterior_orientation_similarity():
     M = R_opk(omega, phi, kappa) * R_opk(Omega, Phi, Kappa).T
     F = sp.Matrix(_opk(M) + list(_similar((Xc, Yc, Zc)))) - sp.Matrix(exterior_observed.symbols)
@@ -84,6 +117,24 @@ def _exterior_orientation_similarity():
              "atan2(-M'21, M'11). F = transformed - exterior_observed. At the identity "
              "J['orientation'] is the 6 x 7 block of a photo in the datum matrix G "
              "(singular at phi = +-pi/2)."),
+    )
+
+
+def _exterior_orientation_similarity_increment():
+    R0 = sp.Matrix(3, 3, attitude.symbols)
+    increment = attitude_matrix() * R_opk(Omega, Phi, Kappa).T * R0.T     # M' = R(dtheta') R0
+    observed = exterior_observed.symbols
+    F = sp.Matrix(_opk(increment) + list(_similar(exterior_increment.symbols[3:]))) - sp.Matrix(observed)
+    return Condition(
+        eq="1,26", name="exterior_orientation_similarity_increment", family="datum", kind="sequential",
+        title="a photo's attitude increment and camera station under the similarity of Eq. (1)",
+        blocks=[orientation, exterior_increment, exterior_observed, reduction, attitude], expression=F,
+        count="6 per photo", independent=lambda n: 6, min_points=0,
+        doc=("exterior_orientation_similarity in the increment form of collinearity_increment: "
+             "the attitude R(dtheta) R0 becomes M' = R(dtheta) R0 R^T = R(dtheta') R0, so the "
+             "increment after the similarity is dtheta' = opk(R(dtheta) R0 R^T R0^T); the camera "
+             "station moves like a point.  At the identity and dtheta = 0, J['orientation'] is "
+             "the 6 x 7 block of a photo in the datum matrix G at any attitude R0."),
     )
 
 
@@ -128,5 +179,6 @@ def _point_similarity():
     )
 
 
-CONDITIONS = [_point_coordinates(), _observed_exterior(), _point_similarity(),
-              _exterior_orientation_similarity(), _sphere_similarity(), _circle_similarity()]
+CONDITIONS = [_point_coordinates(), _observed_exterior(), _observed_exterior_increment(), _point_similarity(),
+              _exterior_orientation_similarity(), _exterior_orientation_similarity_increment(),
+              _sphere_similarity(), _circle_similarity()]
