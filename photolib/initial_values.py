@@ -1,10 +1,14 @@
 """Initial approximations of a bundle along the paper's path.
 
 Relative orientation of a stereo pair from photo coordinates alone (one
-photo held fixed, the base of unit length), the sequential absolute
-orientation of that model with the relative control it holds
-(photolib.absolute_orientation), then further photos by resection and
-points by intersection (photolib.orientation).
+photo held fixed, the base of unit length), further photos by resection
+and points by intersection (photolib.orientation) until the whole block
+stands in that model frame, then ONE sequential absolute orientation of
+the whole block, as one model, with all the relative control and control
+points it holds (photolib.absolute_orientation, Eq. (1)).  Orienting the
+block rather than the first pair brings every control item to bear, also
+when the pair with most common points carries none, and puts exactly held
+control points where they are held.
 """
 import numpy as np
 
@@ -19,12 +23,14 @@ def initial_values(bundle, pair=None, up=(0.0, 1.0, 0.0)):
     1. relative orientation of a stereo pair from photo coordinates alone
        (photolib.orientation: the left photo held fixed, the base of unit
        length) -- the pair with most common points, or ``pair``;
-    2. the sequential absolute orientation of that model with the relative
-       control whose points it holds (photolib.absolute_orientation: what the
-       control cannot determine is held at s = 1, no rotation, no shift);
-       ``up`` is a model vector on the upper side (the left camera's y axis);
-    3. further photos by resection, further points by intersection, until
-       every photo and point has a value.
+    2. further photos by resection, further points by intersection, in that
+       model frame, until every photo and point has a value;
+    3. the sequential absolute orientation of the whole block with all the
+       control it holds (photolib.absolute_orientation: what the control
+       cannot determine is held at s = 1, no rotation, no shift); ``up`` is
+       a model vector on the upper side (the left camera's y axis).  When
+       the control as a whole is refused, the largest set of items the
+       solution accepts, tried one by one in ``SEQUENTIAL_PRIORITY``.
 
     Values given by the user are kept.  Raises OrientationError (a
     ValueError) when no pair can be relatively oriented, BundleError when a
@@ -37,10 +43,30 @@ def initial_values(bundle, pair=None, up=(0.0, 1.0, 0.0)):
     coords = {p: {} for p in bundle.photos}
     for k, j, c in zip(photo_ids, point_ids, xy):
         coords[k][j] = c
+    interiors = {k: bundle.photos[k]["interior"] for k in bundle.photos}
+    report = {"pair": None, "absolute_orientation": None, "resected": [], "intersected": 0}
+    left, right, ro = _relative_pair(orientation, bundle, coords, pair, sigma)
+    report["pair"] = (left, right)
+    points = {q: np.asarray(x, float) for q, x in ro.model_points.items()}
+    photos = {left: np.asarray(ro.exterior_left, float), right: np.asarray(ro.exterior_right, float)}
+    _build_block(orientation, bundle, coords, interiors, photos, points, report)
+    transform, parameters = _sequential_orientation(bundle, points, photos, up, report)
+    points = {q: transform(x) for q, x in points.items()}
+    photos = {k: exterior_orientation_similarity(parameters, e, np.zeros(6), np.zeros(3))[0]
+              for k, e in photos.items()}
+    for k, p in bundle.photos.items():                  # the user's values win
+        bundle.photos[k]["exterior"] = np.asarray(photos[k] if p["exterior"] is None else p["exterior"], float)
+    for q, p in bundle.points.items():
+        bundle.points[q]["approximate"] = np.asarray(points[q] if p["approximate"] is None else p["approximate"],
+                                                     float)
+    return report
+
+
+def _relative_pair(orientation, bundle, coords, pair, sigma):
+    """(left, right, RelativeOrientation) of ``pair``, or of the first of the five pairs with most common points."""
     pairs = [pair] if pair is not None else sorted(
         ((a, b) for i, a in enumerate(coords) for b in list(coords)[i + 1:]),
         key=lambda ab: -len(coords[ab[0]].keys() & coords[ab[1]].keys()))
-    report = {"pair": None, "absolute_orientation": None, "resected": [], "intersected": 0}
     first_error = None
     for left, right in pairs[:5]:
         common = sorted(coords[left].keys() & coords[right].keys(), key=str)
@@ -49,26 +75,15 @@ def initial_values(bundle, pair=None, up=(0.0, 1.0, 0.0)):
                                                   {q: coords[right][q] for q in common},
                                                   bundle.photos[left]["interior"], bundle.photos[right]["interior"],
                                                   sigma=sigma, pair=(left, right))
-            break
+            return left, right, ro
         except ValueError as error:
             first_error = first_error or error
-    else:
-        raise first_error or BundleError("initial values: no photo pair to orient relatively")
-    report["pair"] = (left, right)
-    model = dict(ro.model_points)
-    exteriors = {left: np.asarray(ro.exterior_left, float), right: np.asarray(ro.exterior_right, float)}
-    transform = _sequential_orientation(bundle, model, exteriors, up, report)
-    points = {q: transform(np.asarray(x, float)) for q, x in model.items()}
-    orientation_7 = report.pop("parameters")
-    photos = {k: exterior_orientation_similarity(orientation_7, e, np.zeros(6), np.zeros(3))[0]
-              for k, e in exteriors.items()}
-    interiors = {k: bundle.photos[k]["interior"] for k in bundle.photos}
-    for k, p in bundle.photos.items():                  # the user's values win
-        if p["exterior"] is not None:
-            photos[k] = p["exterior"]
-    for q, p in bundle.points.items():
-        if p["approximate"] is not None:
-            points[q] = p["approximate"]
+    raise first_error or BundleError("initial values: no photo pair to orient relatively")
+
+
+def _build_block(orientation, bundle, coords, interiors, photos, points, report):
+    """Resect the further photos and intersect the further points in the model frame (fills photos, points)."""
+    _intersect_new(orientation, coords, photos, interiors, points, report)
     while len(photos) < len(bundle.photos):
         known = {k: len(coords[k].keys() & points.keys()) for k in bundle.photos if k not in photos}
         k = max(known, key=known.get)
@@ -80,19 +95,13 @@ def initial_values(bundle, pair=None, up=(0.0, 1.0, 0.0)):
                                                      interiors[k], photo_id=k), float)
         report["resected"].append(k)
         _intersect_new(orientation, coords, photos, interiors, points, report)
-    _intersect_new(orientation, coords, photos, interiors, points, report)
     missing = [q for q in bundle.points if q not in points]
     if missing:
         raise BundleError(f"initial values: points {missing[:5]} could not be intersected")
-    for k in bundle.photos:
-        bundle.photos[k]["exterior"] = np.asarray(photos[k], float)
-    for q in bundle.points:
-        bundle.points[q]["approximate"] = np.asarray(points[q], float)
-    return report
 
 
 def _sequential_orientation(bundle, model, exteriors, up, report):
-    """X = s R x + C of the relative model from the control it holds (photolib.absolute_orientation)."""
+    """(X = s R x + C as a function, the seven parameters) of the block from the control it holds."""
     from .control import MIN_POINTS
     cameras = {k: np.asarray(e[3:], float) for k, e in exteriors.items()}
     known = set(model) | set(cameras)
@@ -105,7 +114,6 @@ def _sequential_orientation(bundle, model, exteriors, up, report):
                                                                         "vertical_angle", "control_point"):
             from dataclasses import replace
             items.append(replace(item, points=tuple(inside)))
-    report["parameters"] = np.array([1.0, 0, 0, 0, 0, 0, 0])
     report["absolute_orientation_items"], report["absolute_orientation_skipped"] = [], []
     parameters, R = _absolute_orientation(model, cameras, items, up, report)
     # Eq. (2): the scale from the known distances the model holds, where the orientation did not fix it
@@ -117,8 +125,7 @@ def _sequential_orientation(bundle, model, exteriors, up, report):
         parameters[0] *= float(np.median(ratios))
         parameters[4:7] *= float(np.median(ratios))
         report["scale_from_distances"] = float(np.median(ratios))
-    report["parameters"] = parameters
-    return lambda x: parameters[0] * np.asarray(x, float) @ R.T + parameters[4:7]
+    return (lambda x: parameters[0] * np.asarray(x, float) @ R.T + parameters[4:7]), parameters
 
 
 def _radius_ratios(items, lookup, scale):
@@ -148,31 +155,41 @@ def _radius_ratios(items, lookup, scale):
 
 
 def _absolute_orientation(model, cameras, items, up, report):
-    """(s, omega, phi, kappa, C) and R of the largest item set photolib.absolute_orientation accepts."""
+    """(s, omega, phi, kappa, C) and R of the block from all its control at once, else the largest accepted set."""
     identity = np.array([1.0, 0, 0, 0, 0, 0, 0])
     if not items:
         return identity, np.eye(3)
-    try:
-        from .absolute_orientation import PARAMETERS, absolute_orientation
-    except ImportError:                                   # the sequential system is not there
-        return identity, np.eye(3)
+    from .absolute_orientation import PARAMETERS, absolute_orientation
 
     class _Model:
         model_points, camera_stations, sigma = model, cameras, None
-    items = sorted(items, key=lambda i: SEQUENTIAL_PRIORITY.index(i.kind))
-    result, used, errors = None, [], []
-    for item in items:                    # the largest set of items the sequential solution accepts
+
+    def orient(trial_items):
+        """(result, None) or (None, why not)."""
         try:
             with np.errstate(all="ignore"):
-                trial = absolute_orientation(_Model, used + [item], up=np.asarray(up, float))
+                result = absolute_orientation(_Model, trial_items, up=np.asarray(up, float))
         except ValueError as error:
-            errors.append(f"{item.name}: {error}")
-            continue
-        unusable = _unusable(trial, PARAMETERS)
-        if unusable:
-            errors.append(f"{item.name}: {unusable}")
-            continue
-        result, used = trial, used + [item]
+            return None, str(error)
+        why = _unusable(result, PARAMETERS)
+        return (None, why) if why else (result, None)
+
+    items = sorted(items, key=lambda i: SEQUENTIAL_PRIORITY.index(i.kind))
+    result, why = orient(items)               # the whole block as one model, all control at once
+    used, errors = (items, []) if result is not None else ([], [f"all items together: {why}"])
+    pending = list(items) if result is None else []
+    while pending:                            # the largest set of items the sequential solution accepts
+        refused = {}
+        for item in pending:                  # an item refused alone may be accepted once others are in
+            trial, why = orient(used + [item])
+            if trial is None:
+                refused[item.name] = why
+                continue
+            result, used = trial, used + [item]
+        if len(refused) == len(pending):
+            errors += [f"{name}: {why}" for name, why in refused.items()]
+            break
+        pending = [item for item in pending if item.name in refused]
     report["absolute_orientation"] = result
     report["absolute_orientation_items"] = [i.name for i in used]
     report["absolute_orientation_skipped"] = errors

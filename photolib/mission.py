@@ -44,7 +44,8 @@ from .orientation import project, rotation_matrices
 from .rotation import opk_from_matrix
 
 __all__ = ["FOCAL_LENGTH", "FRAME", "PRINCIPAL_POINT", "SIGMA_PHOTO", "PhotoTruth", "Observation",
-           "Mission", "MissionArrays", "RelativeTruth", "simulate_mission", "mission_arrays", "look_at"]
+           "Mission", "MissionArrays", "RelativeTruth", "simulate_mission", "ring_mission", "mission_arrays",
+           "look_at"]
 
 FOCAL_LENGTH = 0.035
 FRAME = (0.036, 0.024)
@@ -424,6 +425,68 @@ def simulate_mission(seed=0, n_photos=6, n_points=None, sigma_photo=SIGMA_PHOTO,
         photo_index=photo_index.astype(int), point_index=point_index.astype(int),
         xy=xy_obs, xy_true=xy_true, control=kept_control, sigma_photo=float(sigma_photo),
         frame=tuple(frame), dropped_control=tuple(dropped))
+
+
+def ring_mission(seed=0, n_photos=50, n_points=5000, sigma_photo=SIGMA_PHOTO, radius=10.0, crowd=0.3):
+    """A seeded ring network: ``n_photos`` stations on a circle looking inward and down at the ground.
+
+    ``n_points`` terrain points 0.4 to 0.8 ``radius`` from the centre, a share
+    ``crowd`` of them crowded in front of the stations at azimuth 0, so that
+    the pair with most common points sees none of the control; the control
+    stands on the far side (azimuth 180 degrees): 4 known distances
+    (``bar_1`` ... ``bar_4``), a level platform (``hplane_table``, 6 points)
+    and a vertical panel (``vplane_panel``, 6 points).  Every point is seen
+    on >= 2 photos (the others are dropped); the ring starts 3 degrees off
+    the X axis so that no view is horizontal along +-X.
+    """
+    if int(n_photos) < 4 or int(n_points) < 10:
+        raise ValueError(f"ring_mission: needs >= 4 photos and >= 10 points, got {n_photos}, {n_points}")
+    rng = np.random.default_rng(seed)
+    interior = np.array([FOCAL_LENGTH, *PRINCIPAL_POINT])
+    azimuths = np.deg2rad(3.0) + np.linspace(0.0, 2 * np.pi, int(n_photos), endpoint=False)
+    ring = np.column_stack([np.cos(azimuths), np.sin(azimuths), np.zeros(len(azimuths))])
+    stations = radius * ring + [0.0, 0.0, 2.0]
+    targets = 0.66 * radius * ring
+    exteriors = np.array([look_at(c, t, r) for c, t, r in zip(stations, targets, rng.uniform(-0.03, 0.03, len(ring)))])
+    n_crowd = int(crowd * n_points)
+    r = radius * np.sqrt(rng.uniform(0.16, 0.64, 2 * n_points))
+    a = rng.uniform(0.0, 2 * np.pi, 2 * n_points)
+    crowd_xy = np.column_stack([rng.uniform(0.5, 0.7, 2 * n_crowd) * radius, rng.uniform(-1.0, 1.0, 2 * n_crowd)])
+    xy = np.vstack([crowd_xy, np.column_stack([r * np.cos(a), r * np.sin(a)])])
+    terrain = np.column_stack([xy, _terrain_height(xy[:, 0], xy[:, 1])])
+    far = np.array([-0.6 * radius, 0.0])
+    table = [np.r_[far + [0.3 * np.cos(t), 0.3 * np.sin(t) - 0.5], 0.3] for t in np.linspace(0, 2 * np.pi, 6, endpoint=False)]
+    panel = [np.r_[far + [-0.3, u], h] for u, h in zip(np.linspace(-0.1, 0.6, 6), (0.1, 0.7, 0.3, 0.6, 0.2, 0.5))]
+    features = {f"table_{i + 1}": p for i, p in enumerate(table)} | {f"panel_{i + 1}": p for i, p in enumerate(panel)}
+    ids = list(features)
+    control = [ControlItem("horizontal_plane", ids[:6], name="hplane_table"),
+               ControlItem("vertical_plane", ids[6:], name="vplane_panel")]
+    for n, (a_, b_) in enumerate([(0, 3), (1, 4), (6, 11), (7, 10)]):
+        d = float(np.linalg.norm(features[ids[a_]] - features[ids[b_]]))
+        control.append(ControlItem("distance", (ids[a_], ids[b_]), value=d, sigma=0.001, name=f"bar_{n + 1}"))
+    feature_xyz = np.array(list(features.values()))
+    xy_t, seen_t = _visibility(exteriors, interior, terrain, FRAME)
+    xy_f, seen_f = _visibility(exteriors, interior, feature_xyz, FRAME)
+    if (seen_f.sum(axis=0) < 2).any():
+        raise ValueError(f"ring_mission: control points seen on fewer than 2 photos: {seen_f.sum(axis=0)}")
+    keep = np.flatnonzero(seen_t.sum(axis=0) >= 2)
+    keep = np.r_[keep[keep < 2 * n_crowd][:n_crowd], keep[keep >= 2 * n_crowd][:n_points - n_crowd]]
+    if len(keep) < n_points:
+        raise ValueError(f"ring_mission: only {len(keep)} of {n_points} points are seen on 2 photos")
+    photo_ids = tuple(f"P{k + 1}" for k in range(len(ring)))
+    point_ids = tuple(ids + [f"t{i + 1:05d}" for i in range(len(keep))])
+    points = np.vstack([feature_xyz, terrain[keep]])
+    seen = np.hstack([seen_f, seen_t[:, keep]])
+    photo_index, point_index = np.nonzero(seen)
+    xy_true = np.concatenate([xy_f, xy_t[:, keep]], axis=1)[photo_index, point_index]
+    xy_obs = xy_true + sigma_photo * rng.standard_normal(xy_true.shape)
+    return Mission(
+        seed=seed, scene="ring",
+        photos={p: PhotoTruth(interior.copy(), exteriors[k].copy()) for k, p in enumerate(photo_ids)},
+        object_points={j: points[i].copy() for i, j in enumerate(point_ids)},
+        photo_ids=photo_ids, point_ids=point_ids, photo_index=photo_index.astype(int),
+        point_index=point_index.astype(int), xy=xy_obs, xy_true=xy_true, control=control,
+        sigma_photo=float(sigma_photo))
 
 
 def _perturb(item, rng):

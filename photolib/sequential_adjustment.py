@@ -146,15 +146,20 @@ class Term:
         self.name, self.item, self.blocks, self.rows, self.chain = name, item, blocks, rows, chain
         self.spec = conditions.spec(name)
 
-    def evaluate(self, x, l):
-        """(F (N, r), dF/dx (N, r, u), dF/dl (N, r, K), l indices (N, K))."""
+    def evaluate(self, x, l, transformed=None):
+        """(F (N, r), dF/dx (N, r, u), dF/dl (N, r, K), l indices (N, K)).
+
+        ``transformed`` maps a point block to its Eq. (1) values and
+        Jacobians computed beforehand (:func:`assemble` does all terms at once).
+        """
         u, args, chained = len(x), [], {}
+        transformed = transformed or {}
         for bname, role, size in self.spec["blocks"]:
             kind, src = self.blocks[bname]
             if kind == "points":
                 model = l[src]
                 if self.chain is not None:
-                    X, dX_dx, dX_dm = self.chain.apply(x, model, u)
+                    X, dX_dx, dX_dm = transformed.get(bname) or self.chain.apply(x, model, u)
                     chained[bname] = (dX_dx, dX_dm)
                     model = X
                 args.append(model)
@@ -201,8 +206,9 @@ def assemble(terms, x, l, rows=None):
     """
     Fs, Bs, rows_A, cols_A, vals_A, items = [], [], [], [], [], []
     m = 0
-    for term in terms:
-        F, Jx, Jl, idx = term.evaluate(x, l)
+    transformed = _transform_all(terms, x, l)
+    for t, term in enumerate(terms):
+        F, Jx, Jl, idx = term.evaluate(x, l, transformed.get(t))
         N, r = F.shape
         Fs.append(F.reshape(-1))
         Bs.append(Jx.reshape(N * r, len(x)))
@@ -221,6 +227,35 @@ def assemble(terms, x, l, rows=None):
         keep = np.flatnonzero(rows)
         return F[keep], A[keep], B[keep], [items[k] for k in keep]
     return F, A, B, items
+
+
+def _transform_all(terms, x, l):
+    """Eq. (1) of every chained point block of all terms in one generated call per chain.
+
+    Returns {term index: {block name: (X, dX/dx, dX/dmodel)}}: the generated
+    ``absolute_control`` is vectorized over instances, so all the model
+    points of all conditions go through it at once.
+    """
+    groups = {}
+    for t, term in enumerate(terms):
+        if term.chain is None:
+            continue
+        for bname, (kind, src) in term.blocks.items():
+            if kind == "points":
+                groups.setdefault(tuple(term.chain.sources), []).append((t, bname, np.asarray(src)))
+    out = {}
+    for members in groups.values():
+        chain = terms[members[0][0]].chain
+        flat = np.concatenate([src.reshape(-1, 3) for _, _, src in members])
+        X, dX_dx, dX_dm = chain.apply(x, l[flat], len(x))
+        start = 0
+        for t, bname, src in members:
+            shape, n = src.shape[:-1], int(np.prod(src.shape[:-1]))
+            part = slice(start, start + n)
+            start += n
+            out.setdefault(t, {})[bname] = (X[part].reshape(shape + (3,)), dX_dx[part].reshape(shape + (3, len(x))),
+                                            dX_dm[part].reshape(shape + (3, 3)))
+    return out
 
 
 def independent_rows(A, variances, tol=1e-9):
