@@ -80,6 +80,7 @@ class IterationResult:
     global_rows: list
     history: list                 # dicts: iteration, max_correction, step, vtpv, redundancy, sigma0, datum_rows
     converged: bool
+    stalled: bool = False         # converged to the attainable precision, above the tolerance (stalled)
 
 
 def _unknown_scales(params, scale):
@@ -120,9 +121,11 @@ def iterate(parameters, terms, datum=None, max_iterations=30, tolerance=1e-10, d
     ``redundancy`` (n - u + c of that iteration: the datum rows may change
     between iterations), ``sigma0`` = sqrt(vtpv / redundancy) and
     ``datum_rows``; ``progress(entry)`` is called with it, when given.
-    Returns an :class:`IterationResult`; raises :class:`ConvergenceError`
-    when the limit is reached, :class:`DivergenceError` when the corrections
-    explode or become NaN.
+    Returns an :class:`IterationResult`, with ``stalled`` True when the
+    corrections stopped decreasing at round-off level above the tolerance
+    (:func:`_stalled`: converged to the attainable precision); raises
+    :class:`ConvergenceError` when the limit is reached,
+    :class:`DivergenceError` when the corrections explode or become NaN.
     """
     layout = Layout(parameters, terms)
     params = parameters.copy()
@@ -150,8 +153,30 @@ def iterate(parameters, terms, datum=None, max_iterations=30, tolerance=1e-10, d
             progress(dict(history[-1]))
         if size < tolerance and step == 1.0:
             return IterationResult(params, residuals, lin, solution, global_rows, history, True)
+        if step == 1.0 and _stalled(history):
+            return IterationResult(params, residuals, lin, solution, global_rows, history, True, stalled=True)
     raise ConvergenceError(f"no convergence in {max_iterations} iterations: the last correction was "
                            f"{history[-1]['max_correction']:.3g} (tolerance {tolerance:g})", history, params)
+
+
+#: corrections below this size (radians, or network sizes) are at round-off level
+STALL_LEVEL = 1e-10
+#: iterations without a decrease (by half the best so far) that make a correction stalled
+STALL_ITERATIONS = 3
+
+
+def _stalled(history):
+    """True when the corrections are at round-off level and have stopped decreasing.
+
+    Each of the last STALL_ITERATIONS corrections is below STALL_LEVEL and
+    none is less than half the smallest one before them: more iterations
+    only stir round-off, so the tolerance asked for cannot be attained.
+    """
+    if len(history) <= STALL_ITERATIONS:
+        return False
+    last = [h["max_correction"] for h in history[-STALL_ITERATIONS:]]
+    best = min(h["max_correction"] for h in history[:-STALL_ITERATIONS])
+    return max(last) < STALL_LEVEL and min(last) >= 0.5 * best
 
 
 def _check_divergence(iteration, size, history, max_step, divergence_limit, max_damped):

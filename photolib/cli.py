@@ -2,12 +2,28 @@
 
 Each subcommand is a module in photolib/commands/ with ``HELP``,
 ``add_arguments(parser)`` and ``run(args) -> exit code``.
+
+Exit codes (docs/project-format.md): 0 done, 1 the computation failed,
+2 bad input or usage, 130 interrupted (Ctrl-C), 141 standard output
+closed by its reader, 143 terminated (SIGTERM).  An interruption prints
+one line, never a traceback; outputs being written are removed again
+(photolib.output_files).
 """
 import argparse
+from contextlib import contextmanager
 import importlib
+import os
 import pkgutil
+import signal
+import sys
 
 from . import commands
+
+INTERRUPTED, BROKEN_PIPE, TERMINATED = 130, 141, 143
+
+
+class Terminated(BaseException):
+    """Raised by the SIGTERM handler, so that cleanups run as for Ctrl-C."""
 
 
 def _subcommands():
@@ -26,6 +42,53 @@ def build_parser():
     return parser
 
 
+def _terminate(signum, frame):
+    raise Terminated()
+
+
+@contextmanager
+def _sigterm_raises():
+    """SIGTERM raises :class:`Terminated` while a command runs (main thread only)."""
+    try:
+        previous = signal.signal(signal.SIGTERM, _terminate)
+    except (ValueError, OSError):          # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def say(text):
+    """One line on stderr; an unusable stderr is ignored."""
+    try:
+        print(text, file=sys.stderr, flush=True)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def silence_stdout():
+    """Point standard output at /dev/null (after EPIPE), so that the exit flush cannot fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def main(argv=None):
-    args = build_parser().parse_args(argv)
-    return args.run(args) or 0
+    with _sigterm_raises():
+        try:
+            args = build_parser().parse_args(argv)
+            return args.run(args) or 0
+        except KeyboardInterrupt:
+            say("interrupted (Ctrl-C)")
+            return INTERRUPTED
+        except Terminated:
+            say("terminated (SIGTERM)")
+            return TERMINATED
+        except BrokenPipeError:
+            silence_stdout()
+            return BROKEN_PIPE

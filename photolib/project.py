@@ -21,7 +21,7 @@ photolib.project_validate; everything is importable from here.
 import json
 import os
 from pathlib import Path
-import tempfile
+import stat
 
 from .project_validate import (  # noqa: F401  (re-exported: the public face of project files)
     ANGLE_UNITS, ANGLE_VALUED, AXES, CAMERA_KINDS, CAMERA_STATION_FIELDS, COMMENT_KEYS, CONTROL_FIELDS,
@@ -48,22 +48,97 @@ __all__ = [
 # Reading
 # ---------------------------------------------------------------------------
 
-def load_json(path):
-    """The parsed JSON of ``path``; raises ProjectError on unreadable or malformed text."""
-    path = Path(path)
+#: the largest input file read, in MB (megabytes of 10^6 bytes); the environment variable
+#: PHOTOLIB_MAX_INPUT_MB sets another limit
+MAX_INPUT_MB = 512
+#: the deepest nesting of lists and objects accepted (a project needs 5)
+MAX_NESTING = 64
+#: integers with more digits than this are read as floats (and then found too large)
+MAX_INTEGER_DIGITS = 300
+
+
+def max_input_bytes():
+    """The input size limit in bytes: PHOTOLIB_MAX_INPUT_MB (if set) or MAX_INPUT_MB."""
+    text = os.environ.get("PHOTOLIB_MAX_INPUT_MB", "").strip()
     try:
-        text = path.read_text(encoding="utf-8")
+        megabytes = float(text) if text else MAX_INPUT_MB
+    except ValueError:
+        megabytes = MAX_INPUT_MB
+    return int(megabytes * 1e6) if megabytes > 0 else int(MAX_INPUT_MB * 1e6)
+
+
+def _read_input(path):
+    """The text of a regular file of at most :func:`max_input_bytes`, or ProjectError."""
+    try:
+        info = os.stat(path)
     except FileNotFoundError:
         raise ProjectError(path, [f"{path}: file not found"]) from None
-    except (OSError, UnicodeDecodeError) as exc:
+    except (OSError, ValueError) as exc:
         raise ProjectError(path, [f"{path}: cannot read the file: {exc}"]) from None
+    if not stat.S_ISREG(info.st_mode):
+        what = "a folder" if stat.S_ISDIR(info.st_mode) else "a device, pipe or socket"
+        raise ProjectError(path, [f"{path}: is {what}, not a regular file; give the path of a project file"])
+    limit = max_input_bytes()
+    too_big = ProjectError(path, [f"{path}: the file is larger than the input limit of {limit / 1e6:g} MB "
+                                  "(set the environment variable PHOTOLIB_MAX_INPUT_MB to raise it)"])
+    if info.st_size > limit:
+        raise too_big
     try:
-        return json.loads(text, object_pairs_hook=_no_duplicate_keys)
+        with open(path, "rb") as stream:
+            data = stream.read(limit + 1)
+    except OSError as exc:
+        raise ProjectError(path, [f"{path}: cannot read the file: {exc}"]) from None
+    if len(data) > limit:
+        raise too_big
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ProjectError(path, [f"{path}: cannot read the file: not UTF-8 text ({exc.reason} at byte "
+                                  f"{exc.start})"]) from None
+
+
+def _parse_int(text):
+    """A JSON integer; a huge one as a float (infinite beyond 1e308, reported by the validation)."""
+    return int(text) if len(text.lstrip("-")) <= MAX_INTEGER_DIGITS else float(text)
+
+
+def _nesting_depth(value):
+    """The depth of nested lists and objects of parsed JSON, without recursion."""
+    deepest, stack = 0, [(value, 1)]
+    while stack:
+        item, depth = stack.pop()
+        if isinstance(item, (list, dict)):
+            deepest = max(deepest, depth)
+            if depth > MAX_NESTING:
+                break
+            stack.extend((v, depth + 1) for v in (item.values() if isinstance(item, dict) else item))
+    return deepest
+
+
+def load_json(path):
+    """The parsed JSON of ``path``; raises ProjectError on unreadable, oversized or malformed text.
+
+    Only a regular file of at most :func:`max_input_bytes` is read; integers
+    of any length, nesting deeper than MAX_NESTING and duplicate keys are
+    errors naming the file, never a crash.
+    """
+    path = Path(path)
+    text = _read_input(path)
+    too_deep = f"{path}: lists and objects nested deeper than {MAX_NESTING} levels (a project needs 5)"
+    try:
+        data = json.loads(text, object_pairs_hook=_no_duplicate_keys, parse_int=_parse_int)
     except _DuplicateKey as exc:
         raise ProjectError(path, [f"{path}: {exc}"]) from None
     except json.JSONDecodeError as exc:
         raise ProjectError(path, [f"{path}: not valid JSON: {exc.msg} at line {exc.lineno}, "
                                   f"column {exc.colno}"]) from None
+    except RecursionError:
+        raise ProjectError(path, [too_deep]) from None
+    except (ValueError, MemoryError) as exc:
+        raise ProjectError(path, [f"{path}: cannot parse the JSON: {type(exc).__name__}: {str(exc)[:200]}"]) from None
+    if _nesting_depth(data) > MAX_NESTING:
+        raise ProjectError(path, [too_deep])
+    return data
 
 
 class _DuplicateKey(ValueError):
@@ -74,8 +149,8 @@ def _no_duplicate_keys(pairs):
     out = {}
     for key, value in pairs:
         if key in out:
-            raise _DuplicateKey(f"field {key!r} appears twice in the same object "
-                                f"(near {json.dumps(dict(pairs[:4]))[:80]})")
+            near = json.dumps(dict(pairs[:4]), ensure_ascii=True, default=str)[:80] if len(pairs) < 10_000 else ""
+            raise _DuplicateKey(f"field {key!r} appears twice in the same object" + (f" (near {near})" if near else ""))
         out[key] = value
     return out
 
@@ -103,20 +178,8 @@ def read_any(path):
 # ---------------------------------------------------------------------------
 
 def write_text_atomic(path, text):
-    """Write ``text`` to ``path`` through a temporary file in the same folder, then os.replace."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        os.chmod(temporary, 0o666 & ~_umask())       # mkstemp makes it private; give it the usual mode
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
-    return path
+    """Write ``text`` to ``path`` completely or not at all (see :func:`write_outputs`)."""
+    return write_outputs({path: text})[0]
 
 
 def format_json(data):
@@ -141,40 +204,16 @@ def format_json(data):
 def write_outputs(outputs, protect=()):
     """Write several files all together or none: {path: str or bytes}.
 
-    Every file is first written to a temporary file in its own folder; only
-    when all of them are complete are they renamed into place (os.replace).
-    ``protect`` lists paths that must not be overwritten (the input file):
-    naming one of them is a ValueError before anything is written.
+    The paths are checked first (photolib.output_files.plan_outputs: new or
+    regular files, no two the same, none in ``protect``, the input files:
+    an OutputError, a ValueError, before anything is written); each file is
+    written to a temporary file in its own folder and all are renamed into
+    place only when all are complete.
     """
-    targets = {Path(p): content for p, content in outputs.items()}
-    protected = {Path(p).resolve() for p in protect}
-    for path in targets:
-        if path.resolve() in protected:
-            raise ValueError(f"{path}: refusing to overwrite the input file")
-    temporaries = []
-    try:
-        for path, content in targets.items():
-            path.parent.mkdir(parents=True, exist_ok=True)
-            handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-            temporaries.append((temporary, path))
-            data = content.encode("utf-8") if isinstance(content, str) else bytes(content)
-            with os.fdopen(handle, "wb") as stream:
-                stream.write(data)
-            os.chmod(temporary, 0o666 & ~_umask())
-        for temporary, path in temporaries:
-            os.replace(temporary, path)
-    except BaseException:
-        for temporary, _ in temporaries:
-            if os.path.exists(temporary):
-                os.unlink(temporary)
-        raise
-    return list(targets)
-
-
-def _umask():
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
+    from .output_files import plan_outputs, write_planned
+    named = {str(path): content for path, content in outputs.items()}
+    plan = plan_outputs({name: name for name in named}, protect=protect)
+    return write_planned(plan, named)
 
 
 def write_json_atomic(path, data):

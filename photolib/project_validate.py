@@ -52,18 +52,33 @@ EXTERIOR_POSITION = ("X", "Y", "Z")
 COMMENT_KEYS = ("comment", "description")
 
 
-class ProjectError(ValueError):
-    """A project file that cannot be used; ``errors`` lists every problem found.
+#: at most this many distinct problems are listed; the rest are counted ("... and N more")
+SHOWN_PROBLEMS = 20
+#: items named per problem when one problem repeats (a typo used 36 times is one line)
+SHOWN_ITEMS = 3
 
-    Each entry of ``errors`` is one line ``FILE: ITEM: PROBLEM``.
+
+class ProjectError(ValueError):
+    """A project file that cannot be used; ``errors`` lists the problems found.
+
+    Each entry of ``errors`` is one line ``FILE: ITEM: PROBLEM``; a problem
+    that repeats is one line naming its first items and the count
+    (``FILE: ITEM, ITEM, ITEM and 33 more: PROBLEM``).  ``count`` is the
+    number of problems; ``hidden`` the distinct problems not listed.
     """
 
-    def __init__(self, source, errors):
+    def __init__(self, source, errors, count=None, hidden=0):
         self.source = str(source)
         self.errors = list(errors)
-        count = len(self.errors)
-        head = f"{self.source}: {count} error{'s' if count != 1 else ''} in the project file"
-        super().__init__(head + "\n" + "\n".join(f"  - {e}" for e in self.errors))
+        self.count = len(self.errors) if count is None else int(count)
+        self.hidden = int(hidden)
+        n = self.count
+        head = f"{self.source}: {n} error{'s' if n != 1 else ''} in the project file"
+        lines = [f"  - {e}" for e in self.errors]
+        if self.hidden:
+            lines.append(f"  ... and {self.hidden} more distinct problem{'s' if self.hidden != 1 else ''} "
+                         "(fix these first)")
+        super().__init__(head + "\n" + "\n".join(lines))
 
 
 # ---------------------------------------------------------------------------
@@ -177,16 +192,43 @@ class ModelProject:
 # ---------------------------------------------------------------------------
 
 class _Errors:
+    """The problems found, grouped by their text and bounded in memory and in output.
+
+    A problem that repeats (one typo used by 36 items, a million unseen
+    points) is kept once with its count and its first SHOWN_ITEMS items;
+    after SHOWN_PROBLEMS distinct problems the rest are only counted.
+    """
+
     def __init__(self, source):
         self.source = source
-        self.messages = []
+        self.problems = {}          # problem -> [count, first items]
+        self.count = 0
+        self.hidden = set()
 
     def add(self, where, problem):
-        self.messages.append(f"{self.source}: {where}: {problem}")
+        self.count += 1
+        entry = self.problems.get(problem)
+        if entry is None:
+            if len(self.problems) >= SHOWN_PROBLEMS:
+                if len(self.hidden) < 100_000:
+                    self.hidden.add(problem)
+                return
+            entry = self.problems[problem] = [0, []]
+        entry[0] += 1
+        if len(entry[1]) < SHOWN_ITEMS:
+            entry[1].append(where)
+
+    @property
+    def messages(self):
+        out = []
+        for problem, (count, items) in self.problems.items():
+            more = f" and {count - len(items)} more" if count > len(items) else ""
+            out.append(f"{self.source}: {', '.join(items)}{more}: {problem}")
+        return out
 
     def raise_if_any(self):
-        if self.messages:
-            raise ProjectError(self.source, self.messages)
+        if self.count:
+            raise ProjectError(self.source, self.messages, count=self.count, hidden=len(self.hidden))
 
 
 def _type_name(value):
@@ -198,84 +240,169 @@ def _is_number(value):
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
-def _check_number(errors, where, name, value, *, positive=False, integer=False):
-    """The value as float, or None after recording what is wrong with it."""
+#: no number of a file may exceed this magnitude (its square must stay finite)
+MAX_MAGNITUDE = 1e100
+#: a standard deviation, converted to metres or radians, lies in this range: below it a weight
+#: 1/sigma^2 is beyond double precision, above it the observation carries no information
+SIGMA_RANGE = (1e-12, 1e12)
+
+
+def _check_number(errors, where, name, value, *, positive=False, integer=False, sigma_factor=None):
+    """The value as float, or None after recording what is wrong with it.
+
+    ``sigma_factor`` (metres or radians per file unit) marks a standard
+    deviation and checks it against :data:`SIGMA_RANGE`.
+    """
     if not _is_number(value):
-        errors.add(where, f"{name} must be a number, got {_type_name(value)} {json.dumps(value)[:40]}")
+        errors.add(where, f"{name} must be a number, got {_type_name(value)} {_short(value)}")
         return None
-    if isinstance(value, float) and math.isnan(value):
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf
+    if math.isnan(number):
         errors.add(where, f"{name} is NaN")
         return None
-    if not math.isfinite(value):
-        errors.add(where, f"{name} is not finite ({value})")
+    if not math.isfinite(number) or abs(number) > MAX_MAGNITUDE:
+        errors.add(where, f"{name} is too large ({_short(value, 24)}; at most {MAX_MAGNITUDE:g} in magnitude)"
+                   if math.isfinite(number) or isinstance(value, int) else f"{name} is not finite ({value})")
         return None
-    if integer and value != int(value):
+    if integer and number != int(number):
         errors.add(where, f"{name} must be a whole number, got {value}")
         return None
-    if positive and value <= 0:
+    if positive and number <= 0:
         if "sigma" in name:
             errors.add(where, f"{name}: a standard deviation must be positive, got {value}")
         else:
             errors.add(where, f"{name} must be positive, got {value}")
         return None
-    return float(value)
+    if sigma_factor is not None and not SIGMA_RANGE[0] <= number * sigma_factor <= SIGMA_RANGE[1]:
+        low, high = (b / sigma_factor for b in SIGMA_RANGE)
+        errors.add(where, f"{name}: a standard deviation of {value} is outside the usable range "
+                   f"[{low:.3g}, {high:.3g}] in the file's unit ({SIGMA_RANGE[0]:g} to {SIGMA_RANGE[1]:g} m or rad)")
+        return None
+    return number
 
 
-def _number_field(errors, where, obj, key, *, required=True, positive=False, integer=False):
+def _short(value, width=40):
+    """At most ``width`` characters of a value's JSON, for messages."""
+    try:
+        text = json.dumps(value, ensure_ascii=True)
+    except (ValueError, TypeError, RecursionError):
+        text = type(value).__name__
+    return text if len(text) <= width else text[:width - 3] + "..."
+
+
+def _number_field(errors, where, obj, key, *, required=True, positive=False, integer=False, sigma_factor=None):
     if key not in obj or (obj[key] is None and not required):
         if required:
             errors.add(where, f"missing field {key!r}")
         return None
-    return _check_number(errors, where, f"field {key!r}", obj[key], positive=positive, integer=integer)
+    return _check_number(errors, where, f"field {key!r}", obj[key], positive=positive, integer=integer,
+                         sigma_factor=sigma_factor)
 
 
-def _vector_field(errors, where, obj, key, size, *, required=False, positive=False):
-    """A list of ``size`` numbers as a tuple of floats, or None."""
+def _vector_field(errors, where, obj, key, size, *, required=False, positive=False, sigma_factor=None):
+    """A list of ``size`` numbers as a tuple of floats, or None (null is the same as absent)."""
     if key not in obj or obj[key] is None:
         if required:
             errors.add(where, f"missing field {key!r}")
         return None
     value = obj[key]
     if not isinstance(value, list) or len(value) != size:
-        errors.add(where, f"field {key!r} must be a list of {size} numbers, got {json.dumps(value)[:60]}")
+        errors.add(where, f"field {key!r} must be a list of {size} numbers, got {_short(value, 60)}")
         return None
-    numbers = [_check_number(errors, where, f"{key}[{k}]", v, positive=positive) for k, v in enumerate(value)]
+    numbers = [_check_number(errors, where, f"{key}[{k}]", v, positive=positive, sigma_factor=sigma_factor)
+               for k, v in enumerate(value)]
     return None if any(n is None for n in numbers) else tuple(numbers)
 
 
-def _sigma_field(errors, where, obj, key, size, *, required=False):
-    """A standard deviation: one positive number (used for every component) or ``size`` of them."""
+def _sigma_field(errors, where, obj, key, size, factor, *, required=False):
+    """A standard deviation: one positive number (used for every component) or ``size`` of them.
+
+    ``factor`` converts the file's unit to metres or radians (for the range check).
+    """
     if key not in obj or obj[key] is None:
         if required:
             errors.add(where, f"missing field {key!r}")
         return None
     value = obj[key]
     if isinstance(value, list):
-        return _vector_field(errors, where, obj, key, size, positive=True)
-    number = _check_number(errors, where, f"field {key!r}", value, positive=True)
+        return _vector_field(errors, where, obj, key, size, positive=True, sigma_factor=factor)
+    number = _check_number(errors, where, f"field {key!r}", value, positive=True, sigma_factor=factor)
     return None if number is None else (number,) * size
 
 
-def _id_field(errors, where, obj):
-    if "id" not in obj:
-        errors.add(where, "missing field 'id'")
+#: the longest id accepted (ids label reports, figures and messages)
+MAX_ID_LENGTH = 200
+
+
+def _id_problem(value):
+    """What is wrong with ``value`` as an id (None when it is a valid one).
+
+    An id is a non-empty string (a number is read as its string) of at most
+    MAX_ID_LENGTH printable characters: no control characters, no lone
+    surrogates (which no file or terminal can encode).
+    """
+    if isinstance(value, bool) or not isinstance(value, (str, int)):
+        return f"must be a string, got {_type_name(value)} {_short(value, 24)}"
+    text = str(value) if not isinstance(value, int) or abs(value) < 10 ** 30 else ""
+    if not text:
+        return "must be a non-empty string" if value == "" else "is a number too long for an id"
+    if len(text) > MAX_ID_LENGTH:
+        return f"is {len(text)} characters long; an id has at most {MAX_ID_LENGTH}"
+    if not text.isprintable():
+        bad = next(c for c in text if not c.isprintable())
+        return f"contains the unprintable character {ascii(bad)} (ids are printable text)"
+    return None
+
+
+def _id_field(errors, where, obj, key="id"):
+    """The id under ``key`` as a string, or None after recording what is wrong."""
+    if key not in obj:
+        errors.add(where, f"missing field {key!r}")
         return None
-    value = obj["id"]
-    if isinstance(value, bool) or not isinstance(value, (str, int)) or value == "":
-        errors.add(where, f"field 'id' must be a non-empty string, got {_type_name(value)}")
+    problem = _id_problem(obj[key])
+    if problem:
+        errors.add(where, f"field {key!r} {problem}")
         return None
-    return str(value)
+    return str(obj[key])
+
+
+def _quote(text, width=60):
+    """repr of a name or id, at most ``width`` characters (surrogates and controls escaped)."""
+    text = repr(text) if isinstance(text, str) else _short(text, width)
+    return text if len(text) <= width else text[:width - 4] + "...'"
+
+
+def _text_field(errors, where, obj, key):
+    """An optional free text (a title, a name): a string without lone surrogates, "" when absent or null."""
+    value = obj.get(key)
+    if value is None:
+        return ""
+    if not isinstance(value, str):
+        errors.add(where, f"field {key!r} must be a string, got {_type_name(value)} {_short(value, 24)}")
+        return ""
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        errors.add(where, f"field {key!r} contains a lone surrogate (\\ud800-\\udfff), which no file can hold")
+        return ""
+    if len(value) > 10_000:
+        errors.add(where, f"field {key!r} is {len(value)} characters long; at most 10000")
+        return ""
+    return value
 
 
 def _unknown_fields(errors, where, obj, known):
     for key in obj:
         if key not in known and key not in COMMENT_KEYS:
-            errors.add(where, f"unknown field {key!r} (known fields: {', '.join(known)})")
+            errors.add(where, f"unknown field {_quote(key)} (known fields: {', '.join(known)})")
 
 
 def _object_list(errors, data, key, *, required=True):
-    """The list under ``key`` keeping only its objects (others are reported)."""
-    if key not in data:
+    """The list under ``key`` keeping only its objects (others are reported); null is absent."""
+    if key not in data or (data[key] is None and not required):
         if required:
             errors.add(key, f"missing section {key!r}")
         return []
@@ -294,7 +421,8 @@ def _object_list(errors, data, key, *, required=True):
 
 def _label(section, i, item, *keys):
     """``photos[2] (id 'P3')`` or ``photo_coordinates[17] (photo 'P3', point 'rock_2')``."""
-    parts = [f"{k} {item[k]!r}" for k in keys if isinstance(item.get(k), (str, int)) and not isinstance(item.get(k), bool)]
+    parts = [f"{k} {_quote(item[k], 40)}" for k in keys
+             if isinstance(item.get(k), (str, int)) and not isinstance(item.get(k), bool) and not _id_problem(item[k])]
     return f"{section}[{i}]" + (f" ({', '.join(parts)})" if parts else "")
 
 
@@ -304,13 +432,16 @@ def _check_header(errors, data, expected_format, known_sections):
         return False
     fmt = data.get("format")
     if fmt != expected_format:
-        other = {PROJECT_FORMAT: "adjust", MODEL_FORMAT: "orient"}.get(fmt)
+        other = {PROJECT_FORMAT: "adjust", MODEL_FORMAT: "orient"}.get(fmt) if isinstance(fmt, str) else None
         hint = f" (a {fmt!r} file is for `python -m photolib {other}`)" if other else ""
-        errors.add("format", f"must be {expected_format!r}, got {json.dumps(fmt)}{hint}")
+        errors.add("format", f"must be {expected_format!r}, got {_short(fmt)}{hint}")
+    version = data.get("version")
     if "version" not in data:
         errors.add("version", "missing field 'version'")
-    elif data["version"] != VERSION:
-        errors.add("version", f"unsupported version {json.dumps(data['version'])}; this photolib reads version {VERSION}")
+    elif not isinstance(version, int) or isinstance(version, bool) or version != VERSION:
+        what = "" if _is_number(version) else f" ({_type_name(version)})"
+        errors.add("version", f"unsupported version {_short(version)}{what}; this photolib reads version {VERSION}")
+    _text_field(errors, "title", data, "title")
     _unknown_fields(errors, "file", data, known_sections)
     return True
 
@@ -326,13 +457,17 @@ def _units(errors, data):
     _unknown_fields(errors, "units", raw, ("length", "photo_length", "angle"))
     chosen, unknown = {}, []
     for key, table in (("length", LENGTH_UNITS), ("photo_length", LENGTH_UNITS), ("angle", ANGLE_UNITS)):
-        value = raw.get(key, chosen.get("length") if key == "photo_length" else None)
+        value = raw.get(key)
+        if value is None and key == "photo_length":
+            value = chosen["length"]             # photo_length absent or null: the object-space unit
         if value is None:
             errors.add("units", f"missing field {key!r} (one of {', '.join(table)})")
-            value = "m" if table is LENGTH_UNITS else "rad"
-            unknown.append(key)
+        elif not isinstance(value, str):
+            errors.add("units", f"field {key!r} must be a unit name (a string, one of {', '.join(table)}), "
+                       f"got {_type_name(value)} {_short(value, 24)}")
         elif value not in table:
-            errors.add("units", f"unknown {key.replace('_', ' ')} unit {json.dumps(value)}; known: {', '.join(table)}")
+            errors.add("units", f"unknown {key.replace('_', ' ')} unit {_short(value)}; known: {', '.join(table)}")
+        if not isinstance(value, str) or value not in table:
             value = "m" if table is LENGTH_UNITS else "rad"
             unknown.append(key)
         chosen[key] = value
@@ -364,21 +499,26 @@ def _control_item(errors, where, raw, units, object_ids, camera_ids):
     if kind is None:
         errors.add(where, f"missing field 'type' (one of {', '.join(KINDS)})")
         return None
-    if kind not in KINDS:
-        errors.add(where, f"unknown control type {json.dumps(kind)}; known types: {', '.join(KINDS)}")
+    if not isinstance(kind, str) or kind not in KINDS:
+        errors.add(where, f"unknown control type {_short(kind)}; known types: {', '.join(KINDS)}")
         return None
     ids = _control_point_ids(errors, where, raw, kind, object_ids, camera_ids)
     value, sigma = _control_value(errors, where, raw, kind, units)
-    axis = raw.get("axis", "") or ""
+    axis = raw.get("axis")
+    if axis is None:
+        axis = ""
+    if not isinstance(axis, str):
+        errors.add(where, f"field 'axis' must be a string, got {_type_name(axis)} {_short(axis, 24)}")
+        return None
     if axis:
         allowed = AXES.get(kind, ())
         if axis not in allowed:
-            errors.add(where, f"axis {json.dumps(axis)} is not allowed for a {kind}"
+            errors.add(where, f"axis {_short(axis)} is not allowed for a {kind}"
                        + (f" (allowed: {', '.join(allowed)})" if allowed else " (it takes no axis)"))
             return None
-    name = raw.get("name", "")
-    if not isinstance(name, str):
-        errors.add(where, f"field 'name' must be a string, got {_type_name(name)}")
+    count = errors.count
+    name = _text_field(errors, where, raw, "name")
+    if errors.count > count:
         return None
     if ids is None or value is _BAD or sigma is _BAD:
         return None
@@ -397,8 +537,10 @@ def _control_point_ids(errors, where, raw, kind, object_ids, camera_ids):
         errors.add(where, "missing field 'points' (the ids of the points involved)")
         return None
     ids = raw["points"]
-    if not isinstance(ids, list) or not all(isinstance(p, (str, int)) and not isinstance(p, bool) for p in ids):
-        errors.add(where, f"field 'points' must be a list of ids, got {json.dumps(ids)[:60]}")
+    if not isinstance(ids, list) or any(_id_problem(p) for p in ids):
+        problem = "" if not isinstance(ids, list) else f" (points[{next(k for k, p in enumerate(ids) if _id_problem(p))}] "\
+            f"{_id_problem(next(p for p in ids if _id_problem(p)))})"
+        errors.add(where, f"field 'points' must be a list of ids, got {_short(ids, 60)}{problem}")
         return None
     ids = [str(p) for p in ids]
     ok = True
@@ -412,15 +554,15 @@ def _control_point_ids(errors, where, raw, kind, object_ids, camera_ids):
     seen = set()
     for p in ids:
         if p in seen:
-            errors.add(where, f"point {p!r} is listed twice")
+            errors.add(where, f"point {_quote(p)} is listed twice")
             ok = False
         seen.add(p)
         if p in camera_ids and kind not in CAMERA_KINDS:
-            errors.add(where, f"{p!r} is a camera station; a {kind} takes object points only "
+            errors.add(where, f"{_quote(p)} is a camera station; a {kind} takes object points only "
                        f"(camera stations may enter: {', '.join(CAMERA_KINDS)})")
             ok = False
         elif p not in object_ids and p not in camera_ids:
-            errors.add(where, f"unknown point id {p!r}")
+            errors.add(where, f"unknown point id {_quote(p)}")
             ok = False
     return ids if ok else None
 
@@ -446,7 +588,7 @@ def _control_value(errors, where, raw, kind, units):
     v = _check_number(errors, where, "field 'value'", value, positive=kind in LENGTH_VALUED)
     s = None
     if raw.get("sigma") is not None:
-        s = _check_number(errors, where, "field 'sigma'", raw["sigma"], positive=True)
+        s = _check_number(errors, where, "field 'sigma'", raw["sigma"], positive=True, sigma_factor=factor)
         if s is None:
             return _BAD, _BAD
     if v is None:
@@ -466,7 +608,7 @@ def _control_point_value(errors, where, value, sigma, units):
         _unknown_fields(errors, where, value, ("X", "Y", "Z"))
         value = [value.get(k) for k in ("X", "Y", "Z")]
     if not isinstance(value, list) or len(value) != 3:
-        errors.add(where, f"control coordinates must be [X, Y, Z] (null where unknown), got {json.dumps(value)[:60]}")
+        errors.add(where, f"control coordinates must be [X, Y, Z] (null where unknown), got {_short(value, 60)}")
         return _BAD, _BAD
     coords = []
     for axis, c in zip("XYZ", value):
@@ -483,12 +625,13 @@ def _control_point_value(errors, where, value, sigma, units):
     if sigma is None:
         return tuple(coords), None
     if isinstance(sigma, list) and len(sigma) == 3 and any(s is None for s in sigma):
-        sig = [None if s is None else _check_number(errors, where, f"sigma[{k}]", s, positive=True)
+        sig = [None if s is None else _check_number(errors, where, f"sigma[{k}]", s, positive=True,
+                                                   sigma_factor=units.to_m)
                for k, s in enumerate(sigma)]
         if any(s is None and r is not None for s, r in zip(sig, sigma)):
             return _BAD, _BAD
     else:
-        sig = _sigma_field(errors, where, {"sigma": sigma}, "sigma", 3)
+        sig = _sigma_field(errors, where, {"sigma": sigma}, "sigma", 3, units.to_m)
         if sig is None:
             return _BAD, _BAD
     return tuple(coords), tuple(None if s is None else s * units.to_m for s in sig)
@@ -537,9 +680,9 @@ def validate_project(data, source="<project>"):
     points, point_ids, point_control = _points(errors, data, units)
     for pid, i in point_ids.items():
         if pid in photo_ids:
-            errors.add(f"points[{i}] (id {pid!r})", f"duplicate id {pid!r}: it is also the id of photos[{photo_ids[pid]}] "
+            errors.add(f"points[{i}] (id {_quote(pid)})", f"duplicate id {_quote(pid)}: it is also the id of photos[{photo_ids[pid]}] "
                        "(photo ids name camera stations, so they must differ from point ids)")
-    options = _project_options(errors, data, set(photo_ids), set(point_ids))
+    options = _project_options(errors, data, units, set(photo_ids), set(point_ids))
     observations, links = _photo_coordinates(errors, data, units, photo_ids, point_ids, options)
     control, origin = _control_items(errors, data, units, set(point_ids), set(photo_ids))
     full = {c.points[0] for c, _ in point_control if all(v is not None for v in c.value)}
@@ -550,7 +693,7 @@ def validate_project(data, source="<project>"):
     return Project(source=source, units=units, photos=photos, points=points, photo_coordinates=observations,
                    control=control_points + control,
                    control_origin=[w for _, w in point_control] + origin,
-                   options=options, title=str(data.get("title", "")))
+                   options=options, title=data.get("title") or "")
 
 
 def _photos(errors, data, units):
@@ -563,11 +706,11 @@ def _photos(errors, data, units):
         pp = _vector_field(errors, where, raw, "principal_point", 2)
         exterior = _exterior(errors, where, raw.get("exterior"), units)
         if pid is not None and pid in seen:
-            errors.add(where, f"duplicate id {pid!r} (also photos[{seen[pid]}])")
+            errors.add(where, f"duplicate id {_quote(pid)} (also photos[{seen[pid]}])")
             continue
         if pid is not None:
             seen[pid] = i
-        if pid is None or f is None or exterior is _BAD or ("principal_point" in raw and pp is None):
+        if pid is None or f is None or exterior is _BAD or (raw.get("principal_point") is not None and pp is None):
             continue
         pp = (0.0, 0.0) if pp is None else tuple(c * units.photo_to_m for c in pp)
         photos.append(Photo(pid, f * units.photo_to_m, pp, exterior, index=i))
@@ -599,7 +742,7 @@ def _points(errors, data, units):
         if pid is None:
             continue
         if pid in seen:
-            errors.add(where, f"duplicate id {pid!r} (also points[{seen[pid]}])")
+            errors.add(where, f"duplicate id {_quote(pid)} (also points[{seen[pid]}])")
             continue
         seen[pid] = i
         if raw.get("control") is not None:
@@ -612,26 +755,46 @@ def _points(errors, data, units):
     return points, seen, control
 
 
-def _project_options(errors, data, photo_ids, point_ids):
-    raw = data.get("options", {})
+#: the accepted ranges of the iteration options (a tolerance below round-off can never be met;
+#: the iterations stop earlier when the corrections stall, photolib.adjustment.iterate)
+MAX_ITERATIONS_RANGE = (1, 1000)
+TOLERANCE_RANGE = (1e-16, 1e-2)
+
+
+def _project_options(errors, data, units, photo_ids, point_ids):
+    raw = data.get("options")
+    options = dict(DEFAULT_OPTIONS)
+    if raw is None:
+        return options
     if not isinstance(raw, dict):
         errors.add("options", f"must be an object, got {_type_name(raw)}")
-        return dict(DEFAULT_OPTIONS)
+        return options
     _unknown_fields(errors, "options", raw, PROJECT_OPTIONS)
-    options = dict(DEFAULT_OPTIONS)
-    if "datum" in raw:
+    if raw.get("datum") is not None:
         options["datum"] = _datum(errors, raw["datum"], photo_ids, point_ids)
-    if "max_iterations" in raw:
-        n = _check_number(errors, "options", "field 'max_iterations'", raw["max_iterations"], positive=True, integer=True)
-        if n is not None:
-            options["max_iterations"] = int(n)
-    if "tolerance" in raw:
-        t = _check_number(errors, "options", "field 'tolerance'", raw["tolerance"], positive=True)
-        if t is not None:
-            options["tolerance"] = t
+    for key, (low, high), integer in (("max_iterations", MAX_ITERATIONS_RANGE, True),
+                                      ("tolerance", TOLERANCE_RANGE, False)):
+        value = _number_field(errors, "options", raw, key, required=False, positive=True, integer=integer)
+        if value is not None and not low <= value <= high:
+            errors.add("options", f"field {key!r} must lie between {low:g} and {high:g}, got {raw[key]}")
+        elif value is not None:
+            options[key] = int(value) if integer else value
     if raw.get("photo_coordinate_sigma") is not None:
-        options["photo_coordinate_sigma"] = _sigma_field(errors, "options", raw, "photo_coordinate_sigma", 2)
+        options["photo_coordinate_sigma"] = _sigma_field(errors, "options", raw, "photo_coordinate_sigma", 2,
+                                                         units.photo_to_m)
     return options
+
+
+def _known_id(errors, where, value, known, what="point"):
+    """``value`` as the string of an id in ``known``, or None after recording what is wrong."""
+    problem = _id_problem(value)
+    if problem:
+        errors.add(where, f"a {what} id {problem}")
+        return None
+    if str(value) not in known:
+        errors.add(where, f"unknown {what} id {_quote(str(value))}")
+        return None
+    return str(value)
 
 
 PHOTO_HOLD_PARTS = EXTERIOR_ANGLES + EXTERIOR_POSITION
@@ -673,21 +836,19 @@ def _datum(errors, raw, photo_ids, point_ids):
     if raw == "inner":
         return DatumChoice()
     if isinstance(raw, str):
-        errors.add(where, f"unknown datum {raw!r}; use \"inner\", {{\"inner\": [point ids]}} or {{\"hold\": [...]}}")
+        errors.add(where, f"unknown datum {_quote(raw)}; use \"inner\", {{\"inner\": [point ids]}} or {{\"hold\": [...]}}")
         return DatumChoice()
     if not isinstance(raw, dict) or len(raw) != 1 or next(iter(raw)) not in ("inner", "hold"):
         errors.add(where, "must be \"inner\", {\"inner\": [point ids]} or {\"hold\": [...]}, got "
-                   f"{json.dumps(raw)[:60]}")
+                   f"{_short(raw, 60)}")
         return DatumChoice()
     key, value = next(iter(raw.items()))
     if not isinstance(value, list) or not value:
-        errors.add(where, f"field {key!r} must be a non-empty list, got {json.dumps(value)[:60]}")
+        errors.add(where, f"field {key!r} must be a non-empty list, got {_short(value, 60)}")
         return DatumChoice()
     if key == "inner":
-        bad = [p for p in value if not isinstance(p, (str, int)) or str(p) not in point_ids]
-        for p in bad:
-            errors.add(where, f"inner constraints: unknown point id {p!r}")
-        return DatumChoice("inner", tuple(str(p) for p in value))
+        ids = [_known_id(errors, f"{where} (inner constraints)", p, point_ids) for p in value]
+        return DatumChoice("inner", tuple(p for p in ids if p is not None))
     holds = []
     for i, hold in enumerate(value):
         item = f"{where}.hold[{i}]"
@@ -701,36 +862,33 @@ def _hold(errors, where, hold, photo_ids, point_ids):
     kinds = [k for k in ("point", "photo", "distance") if isinstance(hold, dict) and k in hold]
     if len(kinds) != 1:
         errors.add(where, "must be {\"point\": id, \"coordinates\": \"XYZ\"}, {\"photo\": id, \"parameters\": [...]} "
-                   f"or {{\"distance\": [id, id]}}, got {json.dumps(hold)[:60]}")
+                   f"or {{\"distance\": [id, id]}}, got {_short(hold, 60)}")
         return None
     what = kinds[0]
     if what == "distance":
         _unknown_fields(errors, where, hold, ("distance",))
         ids = hold["distance"]
         if not isinstance(ids, list) or len(ids) != 2:
-            errors.add(where, f"a held distance needs two ids, got {json.dumps(ids)[:60]}")
+            errors.add(where, f"a held distance needs two ids, got {_short(ids, 60)}")
             return None
-        unknown = [p for p in ids if str(p) not in point_ids and str(p) not in photo_ids]
-        for p in unknown:
-            errors.add(where, f"unknown point or photo id {p!r}")
-        return None if unknown else ("distance", tuple(str(p) for p in ids), ())
+        ids = [_known_id(errors, where, p, point_ids | photo_ids, "point or photo") for p in ids]
+        return None if None in ids else ("distance", tuple(ids), ())
     if what == "point":
         _unknown_fields(errors, where, hold, ("point", "coordinates"))
-        pid, parts = str(hold["point"]), hold.get("coordinates", "XYZ")
-        if pid not in point_ids:
-            errors.add(where, f"unknown point id {hold['point']!r}")
+        pid, parts = _known_id(errors, where, hold["point"], point_ids), hold.get("coordinates", "XYZ")
+        if pid is None:
             return None
         if not isinstance(parts, str) or not parts or any(c not in "XYZ" for c in parts) or len(set(parts)) != len(parts):
-            errors.add(where, f"coordinates must be letters of \"XYZ\", got {json.dumps(parts)}")
+            errors.add(where, f"coordinates must be letters of \"XYZ\", got {_short(parts)}")
             return None
         return ("point", (pid,), tuple(parts))
     _unknown_fields(errors, where, hold, ("photo", "parameters"))
-    pid, parts = str(hold["photo"]), hold.get("parameters", list(PHOTO_HOLD_PARTS))
-    if pid not in photo_ids:
-        errors.add(where, f"unknown photo id {hold['photo']!r}")
+    pid, parts = _known_id(errors, where, hold["photo"], photo_ids, "photo"), hold.get("parameters", list(PHOTO_HOLD_PARTS))
+    if pid is None:
         return None
-    if not isinstance(parts, list) or not parts or any(p not in PHOTO_HOLD_PARTS for p in parts):
-        errors.add(where, f"parameters must be among {', '.join(PHOTO_HOLD_PARTS)}, got {json.dumps(parts)[:60]}")
+    if not isinstance(parts, list) or not parts or any(not isinstance(p, str) or p not in PHOTO_HOLD_PARTS
+                                                       for p in parts):
+        errors.add(where, f"parameters must be among {', '.join(PHOTO_HOLD_PARTS)}, got {_short(parts, 60)}")
         return None
     return ("photo", (pid,), tuple(parts))
 
@@ -746,15 +904,14 @@ def _photo_coordinates(errors, data, units, photo_ids, point_ids, options):
             if key not in raw:
                 errors.add(where, f"missing field {key!r}")
                 ok = False
-            elif str(raw[key]) not in known:
-                errors.add(where, f"unknown {what} id {raw[key]!r}")
+            elif _known_id(errors, where, raw[key], known, what) is None:
                 ok = False
         if ok:
             links.append((str(raw["photo"]), str(raw["point"])))
         x = _number_field(errors, where, raw, "x")
         y = _number_field(errors, where, raw, "y")
-        sigma = _sigma_field(errors, where, raw, "sigma", 2)
-        if sigma is None and "sigma" not in raw:
+        sigma = _sigma_field(errors, where, raw, "sigma", 2, units.photo_to_m)
+        if raw.get("sigma") is None:            # absent or null: the default of the options
             if default_sigma is None:
                 errors.add(where, "missing field 'sigma' (or set options.photo_coordinate_sigma)")
                 ok = False
@@ -763,7 +920,7 @@ def _photo_coordinates(errors, data, units, photo_ids, point_ids, options):
             continue
         key = (str(raw["photo"]), str(raw["point"]))
         if key in seen:
-            errors.add(where, f"duplicate measurement: point {key[1]!r} on photo {key[0]!r} "
+            errors.add(where, f"duplicate measurement: point {_quote(key[1])} on photo {_quote(key[0])} "
                        f"is already photo_coordinates[{seen[key]}]")
             continue
         seen[key] = i
@@ -785,17 +942,17 @@ def _coverage(errors, photo_ids, point_ids, links, fully_controlled=()):
         photos_of[point].add(photo)
         points_on[photo].add(point)
     for pid, i in point_ids.items():
-        where = f"points[{i}] (id {pid!r})"
+        where = f"points[{i}] (id {_quote(pid, 40)})"
         seen_on = sorted(photos_of[pid])
         if not seen_on:
             errors.add(where, "a point on no photo: it has no photo_coordinates")
         elif len(seen_on) == 1 and pid not in fully_controlled:
-            errors.add(where, f"observed on one photo only ({seen_on[0]!r}); an object point needs at least "
+            errors.add(where, f"observed on one photo only ({_quote(seen_on[0])}); an object point needs at least "
                        "two (or all three control coordinates)")
     for pid, i in photo_ids.items():
         n = len(points_on[pid])
         if n < 3:
-            errors.add(f"photos[{i}] (id {pid!r})", f"has {n} photo coordinate{'s' if n != 1 else ''}; "
+            errors.add(f"photos[{i}] (id {_quote(pid, 40)})", f"has {n} photo coordinate{'s' if n != 1 else ''}; "
                        "at least 3 points are needed to fix its exterior orientation")
 
 
@@ -817,7 +974,7 @@ def validate_model(data, source="<model>"):
     if not _check_header(errors, data, MODEL_FORMAT, MODEL_SECTIONS):
         errors.raise_if_any()
     units = _units(errors, data)
-    sigma = _number_field(errors, "sigma", data, "sigma", positive=True)
+    sigma = _number_field(errors, "sigma", data, "sigma", positive=True, sigma_factor=units.to_m)
     model_points, point_control, seen = [], [], {}
     for section, is_camera in (("model_points", False), ("camera_stations", True)):
         for i, raw in _object_list(errors, data, section, required=not is_camera):
@@ -826,7 +983,7 @@ def validate_model(data, source="<model>"):
             pid = _id_field(errors, where, raw)
             xyz = [_number_field(errors, where, raw, k) for k in "xyz"]
             if pid is not None and pid in seen:
-                errors.add(where, f"duplicate id {pid!r} (also {seen[pid][0]})")
+                errors.add(where, f"duplicate id {_quote(pid)} (also {seen[pid][0]})")
                 continue
             if pid is None:
                 continue
@@ -845,18 +1002,21 @@ def validate_model(data, source="<model>"):
     object_ids = {p for p, (_, camera) in seen.items() if not camera}
     camera_ids = {p for p, (_, camera) in seen.items() if camera}
     control, origin = _control_items(errors, data, units, object_ids, camera_ids)
-    if not control and not point_control and "control" in data:
-        errors.add("control", "no relative control: there is nothing to orient the model with")
+    if not point_control and (data.get("control") is None or data.get("control") == []):
+        errors.add("control", "no relative control (no 'control' items and no model point with 'control'): "
+                   "there is nothing to orient the model with")
     errors.raise_if_any()
     return ModelProject(source=source, units=units, model_points=model_points,
                         control=[c for c, _ in point_control] + control,
                         control_origin=[w for _, w in point_control] + origin,
-                        options=options, title=str(data.get("title", "")), sigma=sigma * units.to_m)
+                        options=options, title=data.get("title") or "", sigma=sigma * units.to_m)
 
 
 def _model_options(errors, data):
-    raw = data.get("options", {})
+    raw = data.get("options")
     options = dict(DEFAULT_MODEL_OPTIONS)
+    if raw is None:
+        return options
     if not isinstance(raw, dict):
         errors.add("options", f"must be an object, got {_type_name(raw)}")
         return options

@@ -229,7 +229,7 @@ def test_an_output_over_the_input_is_refused(tmp_path, capsys):
     project = simulate(tmp_path, "surface_lines")
     before = digest(project)
     capsys.readouterr()
-    assert main(["adjust", str(project), "--out", str(project), "--quiet"]) == 1
+    assert main(["adjust", str(project), "--out", str(project), "--quiet"]) == 2     # a usage error
     assert "refusing to overwrite the input file" in capsys.readouterr().err
     assert digest(project) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["surface_lines.json"]

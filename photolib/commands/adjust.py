@@ -1,19 +1,25 @@
 """``python -m photolib adjust PROJECT.json``: the simultaneous adjustment of a project file.
 
-Reads and validates the ``photolib-project`` file (every error at once,
-exit code 2), runs the bundle adjustment with its relative control
-(photolib.bundle), prints the report and writes the requested outputs
-(``--report`` Markdown, ``--out`` JSON, ``--figures`` PNGs), all of them
-or none.  A failure of the computation is a clean message and exit code 1.
+Checks the output paths and reads and validates the ``photolib-project``
+file (every error at once, exit code 2) before anything is computed, runs
+the bundle adjustment with its relative control (photolib.bundle), writes
+the requested outputs (``--report`` Markdown, ``--out`` JSON, ``--figures``
+PNGs; ``-`` is standard output), all of them or none, and then prints the
+report.  A failure of the computation is a clean message naming what
+failed, exit code 1.
 """
 import argparse
 import inspect
 import sys
 import time
 import traceback
-from pathlib import Path
+
+import numpy as np
 
 HELP = "adjust a project file (bundle with relative control); report, --out JSON, --figures"
+
+#: numpy and arithmetic failures that are reported with their context, never bare
+NUMERICAL_ERRORS = (np.linalg.LinAlgError, IndexError, FloatingPointError, ZeroDivisionError, OverflowError)
 
 
 def add_arguments(parser):
@@ -23,25 +29,32 @@ def add_arguments(parser):
 
 def add_output_arguments(parser):
     """The output options shared by ``adjust`` and ``orient``."""
-    parser.add_argument("--report", metavar="FILE", help="write the report as Markdown")
-    parser.add_argument("--out", metavar="FILE", help="write the results as JSON (same ids as the input)")
+    parser.add_argument("--report", metavar="FILE", help="write the report as Markdown (- for standard output)")
+    parser.add_argument("--out", metavar="FILE", help="write the results as JSON, same ids as the input "
+                                                      "(- for standard output)")
     parser.add_argument("--figures", metavar="DIR", help="write PNG figures into this folder")
     parser.add_argument("--quiet", action="store_true", help="print nothing but errors")
     parser.add_argument("--traceback", action="store_true", help=argparse.SUPPRESS)   # for bug reports
 
 
-def progress_printer(quiet, stream=None):
+def note(quiet, text):
+    """A progress line on stderr unless quiet (an unusable stderr is ignored)."""
+    if not quiet:
+        from ..cli import say
+        say(text)
+
+
+def progress_printer(quiet):
     """A callback printing one line per iteration to stderr (None when quiet)."""
     if quiet:
         return None
-    stream = stream or sys.stderr
     start = time.perf_counter()
 
     def progress(entry):
         sigma0 = entry.get("sigma0", float("nan"))
-        print(f"  iteration {entry.get('iteration', '?'):>3}: largest correction "
-              f"{entry.get('max_correction', float('nan')):.3e}, s0 {sigma0:.4f} "
-              f"({time.perf_counter() - start:.1f} s)", file=stream, flush=True)
+        note(False, f"  iteration {entry.get('iteration', '?'):>3}: largest correction "
+                    f"{entry.get('max_correction', float('nan')):.3e}, s0 {sigma0:.4f} "
+                    f"({time.perf_counter() - start:.1f} s)")
     return progress
 
 
@@ -52,43 +65,100 @@ def call_with_progress(function, progress, **kwargs):
     return function(**kwargs)
 
 
-def fail(source, what, exc, show_traceback=False):
-    """Print a clean failure message (and the traceback on request); return exit code 1."""
+def fail(source, what, exc, show_traceback=False, context=""):
+    """Print a clean failure message (and the traceback on request); return exit code 1.
+
+    A numpy or arithmetic failure (:data:`NUMERICAL_ERRORS`) or running out
+    of memory is named as such, with ``context`` (what was being computed).
+    """
     if show_traceback:
         traceback.print_exc()
-    name = "" if isinstance(exc, ValueError) else f" ({type(exc).__name__})"
-    print(f"{source}: {what} failed{name}: {exc}", file=sys.stderr)
+    from ..cli import say
+    where = f" while {context}" if context else ""
+    if isinstance(exc, MemoryError):
+        say(f"{source}: {what} failed: out of memory{where}")
+    elif isinstance(exc, NUMERICAL_ERRORS) and not _is_photolib_error(exc):
+        say(f"{source}: {what} failed{where}: the linear algebra broke down ({type(exc).__name__}: {exc}); "
+            "the geometry is degenerate (points on one line, coincident camera stations, a photo seeing too "
+            "few points) or the standard deviations are extreme. Run with --traceback to report it.")
+    else:
+        name = "" if isinstance(exc, ValueError) else f" ({type(exc).__name__})"
+        say(f"{source}: {what} failed{name}{where}: {exc}")
     return 1
 
 
-def write_all(source, outputs, args):
-    """Write {path: content} all together, never over the input file; exit code 0 or 1."""
-    from ..project import write_outputs
-    if not outputs:
-        return 0
+def _is_photolib_error(exc):
+    return type(exc).__module__.startswith("photolib")
+
+
+def plan(args, source):
+    """The checked outputs of ``args`` (photolib.output_files.plan_outputs); OutputError when unusable."""
+    from ..output_files import plan_outputs
+    return plan_outputs({"--report": args.report, "--out": args.out}, figures=args.figures, protect=[source])
+
+
+def usage_error(exc):
+    from ..cli import say
+    say(f"error: {exc}")
+    return 2
+
+
+def collect_outputs(plan_, report, result_dict, figures):
+    """({option: content}, {figure name: PNG bytes}) of the outputs planned."""
+    from ..project import format_json
+    contents = {}
+    if "--report" in plan_.files:
+        contents["--report"] = report.to_markdown()
+    if "--out" in plan_.files:
+        contents["--out"] = format_json(result_dict())
+    return contents, (figures() if plan_.figures is not None else {})
+
+
+def write_all(source, plan_, contents, figures, args):
+    """Write the planned files all together, then print to standard output; the exit code."""
+    from ..output_files import write_planned
     try:
-        written = write_outputs(outputs, protect=[source])
-    except (OSError, ValueError) as exc:
-        print(f"{source}: could not write the outputs (none was written): {exc}", file=sys.stderr)
+        written = write_planned(plan_, contents, figures)
+    except OSError as exc:
+        from ..cli import say
+        say(f"{source}: could not write the outputs (none was written): {exc}")
         return 1
-    if not args.quiet:
-        for path in written:
-            print(f"wrote {path}", file=sys.stderr)
+    for path in written:
+        note(args.quiet, f"wrote {path}")
     return 0
 
 
-def collect_outputs(args, report, result_dict, figures):
-    """{path: content} of the outputs asked for; figures a callable giving {name: PNG bytes}."""
-    from ..project import format_json
-    outputs = {}
-    if args.report:
-        outputs[args.report] = report.to_markdown()
-    if args.out:
-        outputs[args.out] = format_json(result_dict())
-    if args.figures:
-        for name, png in figures().items():
-            outputs[str(Path(args.figures) / name)] = png
-    return outputs
+def print_stdout(text):
+    """Write ``text`` to standard output; the exit code (0, 141 when its reader is gone, 1 when it fails).
+
+    Characters the terminal cannot encode are written as backslash escapes.
+    """
+    from ..cli import BROKEN_PIPE, say, silence_stdout
+    stream = sys.stdout
+    if stream is None:                         # started with standard output closed
+        return 0
+    encoding = getattr(stream, "encoding", None) or "utf-8"
+    try:
+        stream.write(text.encode(encoding, "backslashreplace").decode(encoding))
+        stream.flush()
+    except BrokenPipeError:
+        silence_stdout()
+        return BROKEN_PIPE
+    except OSError as exc:
+        say(f"could not print to standard output: {exc.strerror or exc}")
+        return 1
+    return 0
+
+
+def finish(source, plan_, report, contents, figures, args):
+    """Write the files, then the standard-output part: the report, or the ``-`` output instead of it."""
+    code = write_all(source, plan_, contents, figures, args)
+    if code:
+        return code
+    option = plan_.to_stdout
+    if option is not None:
+        return print_stdout(contents[option])
+    return 0 if args.quiet else print_stdout(report.to_text())
 
 
 def needs_approximations(project):
@@ -97,44 +167,52 @@ def needs_approximations(project):
 
 
 def run(args):
+    from ..output_files import OutputError
     from ..project import ProjectError, bundle_datum, read_project, to_bundle
     from ..report import bundle_figures, bundle_report, bundle_result_dict
+    from ..cli import say
     source = args.project
+    try:
+        outputs = plan(args, source)
+    except OutputError as exc:
+        return usage_error(exc)
     try:
         project = read_project(source)
     except ProjectError as exc:
-        print(exc, file=sys.stderr)
+        say(str(exc))
         return 2
-    if not args.quiet:
-        print(f"adjusting {source}: {len(project.photos)} photos, {len(project.points)} points, "
-              f"{len(project.photo_coordinates)} photo coordinates, {len(project.control)} control items",
-              file=sys.stderr)
+    note(args.quiet, f"adjusting {source}: {len(project.photos)} photos, {len(project.points)} points, "
+                     f"{len(project.photo_coordinates)} photo coordinates, {len(project.control)} control items")
     options = project.options
     start = time.perf_counter()
     start_report = None
+    stage = "setting up the bundle"
     try:
         bundle = to_bundle(project)
         if needs_approximations(project):
-            if not args.quiet:
-                print("  finding approximations the paper's way: relative orientation of a pair, its "
-                      "absolute orientation with the relative control, resection, intersection", file=sys.stderr)
+            stage = "finding the approximations (relative orientation, absolute orientation, resection)"
+            note(args.quiet, "  finding approximations the paper's way: relative orientation of a pair, its "
+                             "absolute orientation with the relative control, resection, intersection")
             start_report = bundle.initial_values()
-            if not args.quiet:
-                print(f"  approximations found ({time.perf_counter() - start:.1f} s); adjusting", file=sys.stderr)
+            note(args.quiet, f"  approximations found ({time.perf_counter() - start:.1f} s); adjusting")
+        stage = f"adjusting {len(project.photos)} photos and {len(project.points)} points"
         result = call_with_progress(bundle.adjust, progress_printer(args.quiet),
                                     datum=bundle_datum(options["datum"]),
                                     max_iterations=options["max_iterations"], tolerance=options["tolerance"])
     except Exception as exc:          # a valid file never crashes the program: report and exit 1
-        return fail(source, "the adjustment", exc, args.traceback)
-    if not args.quiet:
-        print(f"  converged in {result.iterations} iterations ({time.perf_counter() - start:.1f} s)",
-              file=sys.stderr)
+        return fail(source, "the adjustment", exc, args.traceback, stage)
+    note(args.quiet, f"  converged in {result.iterations} iterations ({time.perf_counter() - start:.1f} s)"
+                     + _stalled_words(result))
     try:
         report = bundle_report(project, result, start=start_report)
-        outputs = collect_outputs(args, report, lambda: bundle_result_dict(project, result),
-                                  lambda: bundle_figures(project, result))
+        contents, figures = collect_outputs(outputs, report, lambda: bundle_result_dict(project, result),
+                                            lambda: bundle_figures(project, result))
     except Exception as exc:
-        return fail(source, "the report", exc, args.traceback)
-    if not args.quiet:
-        sys.stdout.write(report.to_text())
-    return write_all(source, outputs, args)
+        return fail(source, "the report", exc, args.traceback, "writing the report and figures")
+    return finish(source, outputs, report, contents, figures, args)
+
+
+def _stalled_words(result):
+    stalled = getattr(getattr(result, "iteration", None), "stalled", False)
+    return (", to the attainable precision: the corrections stopped decreasing above the tolerance"
+            if stalled else "")

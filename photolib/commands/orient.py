@@ -6,11 +6,10 @@ control (photolib.absolute_orientation), says which the control determines
 and which are held, prints the report and writes the requested outputs,
 all of them or none.  A failure of the computation exits with code 1.
 """
-import sys
 import time
 from types import SimpleNamespace
 
-from .adjust import add_output_arguments, collect_outputs, fail, write_all
+from .adjust import add_output_arguments, collect_outputs, fail, finish, note, plan, usage_error
 
 HELP = "absolute orientation of a model file from relative control; report, --out JSON, --figures"
 
@@ -34,30 +33,32 @@ def orient(model):
 
 
 def run(args):
+    from ..cli import say
+    from ..output_files import OutputError
     from ..project import ProjectError, read_model
     from ..report import orientation_figures, orientation_report, orientation_result_dict
     source = args.model
     try:
+        outputs = plan(args, source)
+    except OutputError as exc:
+        return usage_error(exc)
+    try:
         model = read_model(source)
     except ProjectError as exc:
-        print(exc, file=sys.stderr)
+        say(str(exc))
         return 2
-    if not args.quiet:
-        print(f"orienting {source}: {len(model.model_points)} model points, {len(model.control)} control items",
-              file=sys.stderr)
+    note(args.quiet, f"orienting {source}: {len(model.model_points)} model points, {len(model.control)} control items")
     start = time.perf_counter()
     try:
         result = orient(model)
     except Exception as exc:          # a valid file never crashes the program: report and exit 1
-        return fail(source, "the absolute orientation", exc, args.traceback)
-    if not args.quiet:
-        print(f"  solved in {result.iterations} iterations ({time.perf_counter() - start:.1f} s)", file=sys.stderr)
+        return fail(source, "the absolute orientation", exc, args.traceback,
+                    f"solving Eq. (1) for the 7 parameters from {len(model.control)} control items")
+    note(args.quiet, f"  solved in {result.iterations} iterations ({time.perf_counter() - start:.1f} s)")
     try:
         report = orientation_report(model, result)
-        outputs = collect_outputs(args, report, lambda: orientation_result_dict(model, result),
-                                  lambda: orientation_figures(model, result))
+        contents, figures = collect_outputs(outputs, report, lambda: orientation_result_dict(model, result),
+                                            lambda: orientation_figures(model, result))
     except Exception as exc:
-        return fail(source, "the report", exc, args.traceback)
-    if not args.quiet:
-        sys.stdout.write(report.to_text())
-    return write_all(source, outputs, args)
+        return fail(source, "the report", exc, args.traceback, "writing the report and figures")
+    return finish(source, outputs, report, contents, figures, args)

@@ -188,10 +188,20 @@ def run(args):
     if not args.out:
         print("simulate: --out FILE is required", file=sys.stderr)
         return 2
-    from ..project import ProjectError, write_json_atomic
+    from ..output_files import OutputError, plan_outputs, write_planned
+    from ..project import ProjectError, format_json
+    try:
+        plan = plan_outputs({"--out": args.out})
+    except OutputError as exc:
+        print(f"simulate: error: {exc}", file=sys.stderr)
+        return 2
     try:
         data = scene_dict(args.scene, args.seed, args.approximations)
-        write_json_atomic(args.out, data)
+        text = format_json(data)
+        if plan.to_stdout:
+            sys.stdout.write(text)
+            return 0
+        write_planned(plan, {"--out": text})
     except (ValueError, OSError) as exc:   # ProjectError is a ValueError
         kind = "the simulated scene is not a valid project" if isinstance(exc, ProjectError) else "failed"
         print(f"simulate {args.scene}: {kind}: {exc}", file=sys.stderr)
