@@ -9,7 +9,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.patches import Ellipse
 
 from .datum import TRANSFORMATIONS
-from .plotting import axes_or_new as _axes
+from .plotting import PLAIN_TEXT, axes_or_new as _axes
 
 __all__ = ["plot_datum_table", "plot_redundancy_numbers", "plot_w_tests", "plot_plan", "KIND_COLOURS"]
 
@@ -157,7 +157,7 @@ def plot_plan(result, ax=None, exaggeration=None, truth=None, confidence=0.95):
     stations = np.array([e[3:] for e in result.photos.values()])
     ax.scatter(stations[:, 0], stations[:, 1], marker="^", s=60, color="tab:red", label="camera stations")
     for pid, e in result.photos.items():
-        ax.annotate(pid, e[3:5], textcoords="offset points", xytext=(4, 4), fontsize=8)
+        ax.annotate(pid, e[3:5], textcoords="offset points", xytext=(4, 4), fontsize=8, **PLAIN_TEXT)
     if truth is not None:
         T = np.array([truth[q] for q in ids])
         ax.scatter(T[:, 0], T[:, 1], marker="x", s=12, color="tab:green", label="truth", lw=0.7)

@@ -27,6 +27,8 @@ FIGURE_DPI = 150
 FIGURE_SIZE = (8.0, 6.0)          # inches, the default size of a saved figure
 AXIS_COLOURS = ("tab:red", "tab:green", "tab:blue")
 FIGURES_DIR_VARIABLE = "PHOTOLIB_FIGURES_DIR"   # set by `make book-figures` to the tracked figures/
+#: text properties for ids and other user text: drawn as written, never read as mathtext or TeX ("$P_{3$")
+PLAIN_TEXT = {"parse_math": False, "usetex": False}
 
 
 class PlottingError(ValueError):

@@ -246,7 +246,7 @@ def _datum_section(report, result, datum=None):
                "minimal constraints": "the minimal constraints of the project file, holding at their "
                                       "approximations: " + (_holds_words(datum) if datum is not None else "?")
                }.get(method, method)
-        rows = f"; datum rows: {result.datum_rows}" if result.datum_rows else ""
+        rows = f"; datum rows: {datum_fixing_rows(result)}" if datum_fixing_rows(result) else ""
         report.paragraph(f"The {analysis.defect} free transformation{'s are' if analysis.defect != 1 else ' is'} "
                          f"fixed by {how}{rows}.")
     else:
@@ -254,6 +254,14 @@ def _datum_section(report, result, datum=None):
     if getattr(result, "surplus_constraints", 0) > 0:
         report.paragraph(f"The holds give {result.surplus_constraints} more constraint rows than the defect: "
                          "they act as absolute control.")
+
+
+def datum_fixing_rows(result):
+    """Constraint rows that fix the datum: inner-constraint rows plus the rows of the options' holds."""
+    from .datum import MinimalConstraints
+    terms = getattr(getattr(result, "iteration", None), "linearization", None)
+    holds = sum(lt.F.size for lt in terms.terms if lt.term.kind == MinimalConstraints.KIND) if terms else 0
+    return int(result.datum_rows + holds)
 
 
 def _start_section(report, start):
@@ -284,6 +292,10 @@ def _iterations_section(report, result):
     verdict = "converged" if result.converged else "did NOT converge"
     report.paragraph(f"The adjustment {verdict} in {result.iterations} iterations (corrections: angles in "
                      "radians, lengths relative to the size of the network).")
+    if getattr(getattr(result, "iteration", None), "stalled", False):
+        report.paragraph("The corrections stopped decreasing at round-off level before they fell below the "
+                         "tolerance of the options: the adjustment converged to the attainable precision of "
+                         f"double-precision arithmetic (last correction {result.history[-1]['max_correction']:.1e}).")
 
 
 def _variance_section(report, result):
@@ -292,7 +304,7 @@ def _variance_section(report, result):
     report.paragraph(
         f"Redundancy r = n - u + c = {result.n_observations} - {result.n_unknowns} + {result.n_constraints} "
         f"= {result.redundancy} (n observed condition rows, u unknowns, c constraint rows of which "
-        f"{result.datum_rows} fix the datum). The redundancy numbers of all observations sum to "
+        f"{datum_fixing_rows(result)} fix the datum). The redundancy numbers of all observations sum to "
         f"{st.redundancy_number_sum:.3f}.")
     test = st.variance
     verdict = "accepted" if test.passed else "REJECTED"
@@ -425,15 +437,23 @@ def _photos_section(report, result, show):
     covariances = result.photo_covariances()
     rows = []
     for k, (pid, e) in enumerate(result.photos.items()):
-        s = np.sqrt(np.clip(np.diagonal(covariances[k]), 0.0, None))
-        rows.append([pid] + [f"{format_value(show.angle(e[i]))} ± {format_value(show.angle(s[i]), 2)}"
-                             for i in range(3)]
+        s = list(np.sqrt(np.clip(np.diagonal(covariances[k]), 0.0, None)))
+        if pid in result.gimbal_lock():               # omega, kappa not separately defined: no sigma
+            s[0] = s[2] = None
+        rows.append([pid] + [f"{format_value(show.angle(e[i]))} ± "
+                             f"{format_value(None if s[i] is None else show.angle(s[i]), 2)}" for i in range(3)]
                     + [f"{format_value(show.length(e[i]))} ± {format_value(show.length(s[i]), 2)}"
                        for i in range(3, 6)])
     u = show.units
     report.table(["photo", f"omega ({u.angle})", f"phi ({u.angle})", f"kappa ({u.angle})",
                   f"X ({u.length})", f"Y ({u.length})", f"Z ({u.length})"], rows,
                  align=["l"] + ["r"] * 6)
+    locked = result.gimbal_lock_words()
+    if locked:
+        report.paragraph("Near gimbal lock (phi = +-90 degrees: the camera looks along +-X) omega and kappa are "
+                         "not separately defined and their standard deviations are not meaningful; the "
+                         "adjustment carries the rotation matrix R = R_kappa R_phi R_omega itself, given here:")
+        report.bullets(locked)
 
 
 def _shapes_section(report, result, show):
@@ -488,7 +508,7 @@ def bundle_result_dict(project, result):
            "history": [{"iteration": h["iteration"], "max_correction": h["max_correction"],
                         "sigma0": _finite_or_none(h["sigma0"])} for h in result.history],
            "statistics": {"observations": result.n_observations, "unknowns": result.n_unknowns,
-                          "constraints": result.n_constraints, "datum_rows": result.datum_rows,
+                          "constraints": result.n_constraints, "datum_rows": datum_fixing_rows(result),
                           "redundancy": result.redundancy, "sigma0": _finite_or_none(test.sigma0),
                           "variance_factor": _finite_or_none(test.sigma0 ** 2), "vtpv": test.statistic,
                           "chi_square_interval": [_finite_or_none(test.lower), _finite_or_none(test.upper)],
@@ -501,12 +521,17 @@ def bundle_result_dict(project, result):
                         "status": dict(result.datum.status), "free": list(result.datum.free),
                         "singular_values": [float(s) for s in result.datum.singular_values]}
     photo_cov = result.photo_covariances()
+    locked = set(result.gimbal_lock())
     out["photos"] = []
     for k, (pid, e) in enumerate(result.photos.items()):
         s = np.sqrt(np.clip(np.diagonal(photo_cov[k]), 0.0, None))
         convert = [show.angle] * 3 + [show.length] * 3
-        out["photos"].append({"id": pid, "exterior": {n: f(v) for n, f, v in zip(EXTERIOR_NAMES, convert, e)},
-                              "sigma": {n: f(v) for n, f, v in zip(EXTERIOR_NAMES, convert, s)}})
+        photo = {"id": pid, "exterior": {n: f(v) for n, f, v in zip(EXTERIOR_NAMES, convert, e)},
+                 "sigma": {n: _finite_or_none(f(v)) for n, f, v in zip(EXTERIOR_NAMES, convert, s)}}
+        if pid in locked:
+            photo["gimbal_lock"] = True
+            photo["rotation_matrix"] = [[float(v) for v in row] for row in result.rotations[pid]]
+        out["photos"].append(photo)
     point_cov = result.point_covariances()
     out["points"] = []
     for j, (pid, X) in enumerate(result.points.items()):
@@ -583,6 +608,7 @@ def _error_ellipse(cov2, k=2.4477):
 
 def bundle_figures(project, result):
     """{file name: PNG bytes}: plan with error ellipses, residuals and redundancy numbers."""
+    from .plotting import PLAIN_TEXT
     from matplotlib.figure import Figure
     from matplotlib.patches import Ellipse
     show = Display(project.units)
@@ -603,7 +629,7 @@ def bundle_figures(project, result):
                              color="tab:red", linewidth=0.6))
     ax.scatter(C[:, 0], C[:, 1], marker="^", s=40, color="tab:blue", label="camera stations")
     for pid, (x, y, _) in zip(result.photos, C):
-        ax.annotate(pid, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
+        ax.annotate(pid, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8, **PLAIN_TEXT)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel(f"X ({project.units.length})")
     ax.set_ylabel(f"Y ({project.units.length})")
@@ -804,6 +830,7 @@ def orientation_result_dict(model, result):
 
 def orientation_figures(model, result):
     """{file name: PNG bytes}: the oriented points in plan and elevation, and the residuals."""
+    from .plotting import PLAIN_TEXT
     from matplotlib.figure import Figure
     show = Display(model.units)
     points = transformed_points(model, result)
@@ -834,7 +861,7 @@ def orientation_figures(model, result):
         for k, axis in enumerate("xyz"):
             ax.bar(np.arange(len(order)) + (k - 1) * 0.27, v[order, k], width=0.27, label=axis)
         ax.set_xticks(np.arange(len(order)))
-        ax.set_xticklabels([ids[n] for n in order], rotation=90, fontsize=6)
+        ax.set_xticklabels([ids[n] for n in order], rotation=90, fontsize=6, **PLAIN_TEXT)
         ax.axhline(3.29, color="tab:red", linestyle="--")
         ax.axhline(-3.29, color="tab:red", linestyle="--")
         ax.set_ylabel("model-coordinate residual / sigma")
