@@ -166,18 +166,47 @@ def _add_constraint(sink, rows, col, C):
 # solving
 
 
-def _equilibrated_condition(M):
-    """Condition numbers of a stack of symmetric (bordered) matrices after symmetric scaling.
+def _bordered_scale(M, from_rows=None):
+    """Unit-free symmetric scaling D of a stack of bordered matrices [N C^T; C 0] (see below).
 
-    Returns (condition, scale): the ratio of the largest to the smallest
-    |eigenvalue| of D M D, D = diag(scale) with scale_i = 1/sqrt(max_j |M_ij|).
+    * an unknown with N_ii > 0: Jacobi, D_i = 1 / sqrt(N_ii), so D N D has a unit diagonal;
+    * a row with a zero diagonal -- a constraint row (its multiplier) -- then to unit norm over
+      the scaled unknowns of the first kind (D_k);
+    * an unknown seen by no observation (zero diagonal, zero row of N), or one that only its
+      constraints determine (``from_rows``, a mask: the parameters of a shape, even with an
+      observed radius), by its largest coefficient in the scaled constraint rows.
+
+    A change of the length unit or of the network's size multiplies every unknown and every
+    condition by a power of the factor, M -> T M T with T diagonal; a uniform change of the
+    observation sigmas multiplies N by a constant.  D M D is the same in every case, so the
+    rank and conflict decisions made on it are unit-free.
     """
-    scale = np.sqrt(np.max(np.abs(M), axis=-1))
-    scale = np.where(scale > 0, 1.0 / np.where(scale > 0, scale, 1.0), 0.0)
+    diagonal = np.diagonal(M, axis1=-2, axis2=-1)
+    observed = diagonal > 0
+    if from_rows is not None:
+        observed = observed & ~from_rows
+    scale = np.where(observed, 1.0 / np.sqrt(np.where(observed, diagonal, 1.0)), 0.0)
+    row_norm = np.sqrt(np.sum((M * scale[..., None, :]) ** 2, axis=-1))
+    rows = ~observed & (row_norm > 0)
+    scale = np.where(rows, 1.0 / np.where(rows, row_norm, 1.0), scale)
+    largest = np.max(np.abs(M * scale[..., None, :]), axis=-1)
+    rest = scale == 0
+    return np.where(rest, 1.0 / np.where(rest & (largest > 0), largest, 1.0), scale)
+
+
+def _equilibrated_condition(M, from_rows=None):
+    """(condition numbers, scale) of a stack of bordered matrices in the unit-free scaling of
+    :func:`_bordered_scale`: the quantity tested against :data:`CONDITION_LIMIT`."""
+    scale = _bordered_scale(M, from_rows)
+    return _scaled_condition(M, scale), scale
+
+
+def _scaled_condition(M, scale):
+    """Condition numbers (ratio of the extreme |eigenvalues|) of a stack of symmetric D M D."""
     Me = M * scale[..., :, None] * scale[..., None, :]
     lam = np.abs(np.linalg.eigvalsh(0.5 * (Me + np.swapaxes(Me, -1, -2))))
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(lam.min(axis=-1) > 0, lam.max(axis=-1) / lam.min(axis=-1), np.inf), scale
+        return np.where(lam.min(axis=-1) > 0, lam.max(axis=-1) / lam.min(axis=-1), np.inf)
 
 
 def _scaled_inverse(M, scale):
@@ -202,6 +231,7 @@ class _Elimination:
     V: np.ndarray                 # (n, d, nk)  Minv Kk
     t: np.ndarray                 # (n, d)      Minv b_g
     addr: np.ndarray              # (n, 6w) reduced addresses of the slots (dummy photo for padding)
+    scale: np.ndarray             # (n, d)      the unit-free scaling of M_g (_bordered_scale)
 
 
 class ReducedSolution:
@@ -227,6 +257,10 @@ class ReducedSolution:
         S_ky = S[self.ny:, :self.ny].copy()
         S_yk = S_ky.T.copy()
         S_kk = np.zeros((self.nk, self.nk))
+        self._shape_count = np.bincount(L.node_group[L.n_points:], minlength=L.n_groups)
+        y_scale = _bordered_scale(S_yy)                  # Jacobi on N_yy (before the elimination)
+        k_norm2 = np.sum((S_ky * y_scale[None, :]) ** 2, axis=1)
+        self.rhs_global = bk.copy()                      # -F of the global rows (for messages)
         self.eliminations = []
         for d, w, groups in L.classes:
             for part in _chunks(groups, d, w):
@@ -244,6 +278,9 @@ class ReducedSolution:
                     for k in range(self.nk):
                         S_yk[:, k] -= np.bincount(idx.reshape(-1), KtV[:, :, k].reshape(-1), minlength=self.ny)
                     S_kk -= np.einsum("ndk,ndl->kl", Kk, e.V, optimize=True)
+                    observed = np.diagonal(B["M"][L.m_off[part][:, None] + np.arange(d * d)[None, :]]
+                                           .reshape(len(part), d, d), axis1=1, axis2=2) > 0
+                    k_norm2 += np.einsum("ndk,nd->k", Kk ** 2, np.where(observed, e.scale, 0.0) ** 2)
                     bk -= np.einsum("ndk,nd->k", Kk, e.t)
                 self.eliminations.append(e)
         keep = np.r_[0:6 * L.n_photos, self.ny:n]          # drop the dummy photo
@@ -251,8 +288,11 @@ class ReducedSolution:
         self.keep = keep
         self.S = full[np.ix_(keep, keep)]
         self.b = np.concatenate([by, bk])[keep]
-        self.condition, scale = _equilibrated_condition(self.S)
+        # the global rows to unit norm over the scaled unknowns, as in _bordered_scale of the whole system
+        k_scale = np.where(k_norm2 > 0, 1.0 / np.sqrt(np.where(k_norm2 > 0, k_norm2, 1.0)), 1.0)
+        scale = np.concatenate([np.where(y_scale > 0, y_scale, 1.0), k_scale])[keep]
         self._scale = scale
+        self.condition = float(_scaled_condition(self.S, scale))
         if not np.isfinite(self.condition) or self.condition > CONDITION_LIMIT:
             message = describe_singular(self) if describe_singular else ""
             raise SingularSystemError(message or f"the reduced normal equations are singular "
@@ -282,10 +322,14 @@ class ReducedSolution:
     def _eliminate(self, part, d, w, B):
         L = self.L
         M = B["M"][L.m_off[part][:, None] + np.arange(d * d)[None, :]].reshape(len(part), d, d)
-        cond, scale = _equilibrated_condition(M)
+        u = L.group_unknowns[part][:, None]
+        column = np.arange(d)[None, :]
+        shapes = (column < u) & (column >= u - 4 * self._shape_count[part][:, None])
+        cond, scale = _equilibrated_condition(M, shapes)
         bad = ~np.isfinite(cond) | (cond > CONDITION_LIMIT)
         if bad.any():
-            raise _singular_group(self.lin, int(part[np.flatnonzero(bad)[0]]), M[np.flatnonzero(bad)[0]])
+            first = np.flatnonzero(bad)[0]
+            raise _singular_group(self.lin, int(part[first]), M[first], scale[first], cond[first])
         Minv = _scaled_inverse(M, scale)
         K = self._K(part, d, w, B)
         bg = B["bg"][L.b_off[part][:, None] + np.arange(d)[None, :]]
@@ -293,7 +337,7 @@ class ReducedSolution:
         V = Minv @ self._Kk(part, d, B) if self.nk else np.zeros((len(part), d, 0))
         t = _mv(Minv, bg)
         addr = (6 * L.slot_photo[part, :w][:, :, None] + np.arange(6)[None, None, :]).reshape(len(part), 6 * w)
-        return _Elimination(part, d, w, Minv, X, V, t, addr), K
+        return _Elimination(part, d, w, Minv, X, V, t, addr, scale), K
 
     def _back_substitute(self):
         L = self.L
@@ -413,7 +457,11 @@ class DenseSolution:
         sink = _DenseSink(lin.layout, self.nk)
         _assemble(lin, sink, global_rows)
         self.matrix, self.rhs = sink.matrix, sink.rhs
-        self.condition, scale = _equilibrated_condition(self.matrix)
+        L = self.L
+        shapes = np.zeros(len(self.rhs), dtype=bool)
+        if L.n_shapes:
+            shapes[L.full_address(L.ref(Unknown("shape", np.arange(L.n_shapes))))[:, None] + np.arange(4)] = True
+        self.condition, scale = _equilibrated_condition(self.matrix, shapes)
         if not np.isfinite(self.condition) or self.condition > CONDITION_LIMIT:
             raise SingularSystemError(f"the bordered normal equations are singular (condition {self.condition:.1e})")
         Me = self.matrix * scale[:, None] * scale[None, :]
@@ -440,35 +488,91 @@ class DenseSolution:
         return self._inverse[ra, ca]
 
 
-def _singular_group(lin, group, M):
-    """The error for a singular group block: contradictory constraints, or undetermined points."""
+def _group_rows(lin, group):
+    """(term index, instance) of every constraint row of a group block, in the block's row order."""
+    L = lin.layout
+    owner = np.zeros((L.group_rows[group], 2), dtype=int)
+    for t, lt in enumerate(lin.terms):
+        kind, base, groups = L.term_rows[t] or (None, None, None)
+        if lt.W is None and kind == "g":
+            for n in np.flatnonzero(groups == group):
+                owner[base[n]:base[n] + lt.F.shape[1]] = (t, n)
+    return owner
+
+
+def dependent_rows(C, N):
+    """Which of the two ways a scaled bordered block [N C^T; C 0] is singular (unit-free).
+
+    Returns (dependency, weights, smallest): ``dependency`` True when the
+    constraint rows depend on each other (a combination of the rows of C,
+    each normalized, vanishes: its squared smallest singular value relative
+    to the largest is below the determinedness of the unknowns), False when
+    the unknowns are not determined (N projected on the null space of C,
+    Z^T N Z, has a near-zero eigenvalue relative to the largest of N);
+    ``weights`` (rows, k) the combinations of the normalized rows that
+    vanish (left singular vectors), ``smallest`` the smallest singular value.
+    """
+    m, u = C.shape
+    rows = C / np.maximum(np.linalg.norm(C, axis=1, keepdims=True), 1e-300)
+    U, s, Vt = np.linalg.svd(rows)
+    s_all = np.concatenate([s, np.zeros(max(0, m - u))])         # more rows than unknowns: dependent
+    ratio2 = (s_all / max(s_all[0], 1e-300)) ** 2
+    if m < u:
+        Z = Vt[m:].T
+        lam = np.linalg.eigvalsh(Z.T @ N @ Z)
+        determined = max(lam[0], 0.0) / max(np.linalg.eigvalsh(N)[-1], 1e-300)
+    else:
+        determined = np.inf
+    weak = ratio2 < min(determined, 1.0 / CONDITION_LIMIT)
+    weak[-1] = True
+    return bool(ratio2[-1] < determined), U[:, weak], float(s_all[-1] / max(s_all[0], 1e-300))
+
+
+def _singular_group(lin, group, M, scale, condition):
+    """The error for a singular group block: dependent (redundant or contradictory) constraints, or
+    undetermined points, decided on the unit-free block D M D (:func:`dependent_rows`)."""
     L, P = lin.layout, lin.parameters
     points, shapes = L.members(group)
     names = [repr(P.name("point", p)) for p in points]
     u = L.group_unknowns[group]
-    C = M[u:, :u]
-    items = sorted({lt.term.labels[n] for t, lt in enumerate(lin.terms) if lt.W is None
-                    and L.term_rows[t][0] == "g" for n in np.flatnonzero(L.term_rows[t][2] == group)})
-    if len(C):
-        # the weakest direction of the equilibrated block: in the multipliers when constraint rows
-        # depend on each other (C^T k = 0), in the unknowns when the points are not determined
-        _, scale = _equilibrated_condition(M)
-        lam, vectors = np.linalg.eigh(M * scale[:, None] * scale[None, :])
-        weakest = vectors[:, np.argmin(np.abs(lam))]
-        if np.sum(weakest[u:] ** 2) > 0.5:
-            norms = np.linalg.norm(C, axis=1, keepdims=True)
-            s = np.linalg.svd(C / np.where(norms > 0, norms, 1.0), compute_uv=False)
-            return ConstraintConflictError(
-                f"constraints {', '.join(map(repr, items))} on points {', '.join(names)} are redundant or "
-                "contradict each other: their Jacobian is (nearly) rank deficient "
-                f"(smallest singular value {s[-1] / s[0]:.1e} of the scaled rows)")
-    if len(shapes) and not len(C):
+    owner = _group_rows(lin, group)
+    items = sorted({lin.terms[t].term.labels[n] for t, n in owner})
+    Me = M * scale[:, None] * scale[None, :]
+    if u < len(M):
+        dependency, weights, smallest = dependent_rows(Me[u:, :u], Me[:u, :u])
+        if dependency:
+            involved = np.flatnonzero(np.max(np.abs(weights), axis=1) > 0.1 * np.abs(weights).max())
+            return _conflict(lin, owner[involved], smallest, condition)
+    if len(shapes) and u == len(M):
         return SingularSystemError(f"shape {P.name('shape', shapes[0])!r} has no condition")
     what = f"point {names[0]}" if len(names) == 1 else f"points {', '.join(names)}"
     if items:
         what += f" (with {', '.join(map(repr, items))})"
     return SingularSystemError(f"{what} not determined: the rays do not intersect well enough "
-                               "(too few photos, or a too small intersection angle) for the constraints given")
+                               "(too few photos, or a too small intersection angle) for the constraints given "
+                               f"(condition {condition:.1e} of the unit-free normal equations of these points, "
+                               f"above {CONDITION_LIMIT:.0e})")
+
+
+def _conflict(lin, rows, smallest, condition, extra=()):
+    """ConstraintConflictError naming the control items (and points) of the dependent ``rows``
+    ((term, instance) pairs) and, from ``extra``, global rows by label."""
+    P = lin.parameters
+    items, points = [], []
+    for t, n in rows:
+        term = lin.terms[t].term
+        items.append(term.labels[n])
+        for unknown in term.unknowns:
+            kind = unknown.kind if unknown.kind != "photo" else "photo"
+            if unknown.kind in ("point", "photo"):
+                points.append(P.name(kind, unknown.index[n]))
+    items = sorted(set(items) | set(extra))
+    points = list(dict.fromkeys(points))
+    on = f" on {', '.join(map(repr, points))}" if points else ""
+    return ConstraintConflictError(
+        f"constraints {', '.join(map(repr, items))}{on} are redundant or contradict each other: a combination "
+        f"of their rows vanishes (smallest singular value {smallest:.1e} of their unit-free rows; condition "
+        f"{condition:.1e} of the unit-free normal equations, above {CONDITION_LIMIT:.0e}); remove or correct one")
 
 
 def solve_reduced(lin, global_rows=None):
