@@ -37,6 +37,7 @@ import numpy as np
 from .conditions import instances, point_blocks
 from .control import ControlError, ControlItem
 from .sequential import Chain, Observations, Term, assemble, circle_fit, sphere_fit
+from .sequential_adjustment import block_eigh
 
 __all__ = ["PARAMETERS", "Determinability", "object_terms", "analyse", "rank_analysis", "describe",
            "paper_cases", "analyse_case", "equivalences", "PAPER_CLAIMS", "format_table"]
@@ -186,7 +187,7 @@ def _whitener(A, q):
     M = (A * q) @ A.T
     if M.size == 0:
         return np.zeros((0, 0))
-    w, V = np.linalg.eigh(M)
+    w, V = block_eigh(M)                      # the same range and W^T W, block by block
     keep = w > 1e-12 * max(w.max(initial=0.0), 1e-300)
     return (V[:, keep] / np.sqrt(w[keep])).T
 

@@ -32,7 +32,7 @@ from .control import ControlError
 from .generated.sequential import absolute_control
 
 __all__ = ["AdjustmentError", "NotDeterminedError", "Observations", "Chain", "Term", "assemble",
-           "independent_rows", "Adjustment", "gauss_helmert"]
+           "independent_rows", "condition_blocks", "block_eigh", "Adjustment", "gauss_helmert"]
 
 
 class AdjustmentError(ControlError):
@@ -300,6 +300,44 @@ def _names_of(rows, items):
     return ", ".join(repr(n) for n in names)
 
 
+def condition_blocks(M):
+    """Index arrays of the independent blocks of a symmetric M (rows linked by a non-zero entry), by size.
+
+    Conditions of different control items rarely share an observation, so
+    A Q A^T is block diagonal up to a permutation; its blocks are
+    decomposed as batches of equal size instead of one dense m x m problem.
+    """
+    m = len(M)
+    linked = M != 0
+    labels = np.arange(m)
+    while True:                                 # the smallest row index of each block, by propagation
+        new = np.minimum(labels, np.where(linked, labels[None, :], m).min(axis=1))
+        new = new[new]
+        if np.array_equal(new, labels):
+            break
+        labels = new
+    blocks = {}
+    for lab in np.unique(labels):
+        idx = np.flatnonzero(labels == lab)
+        blocks.setdefault(len(idx), []).append(idx)
+    return [np.array(group) for group in blocks.values()]
+
+
+def block_eigh(M):
+    """(w ascending, V) of a symmetric M as np.linalg.eigh, computed block by block (:func:`condition_blocks`)."""
+    m = len(M)
+    w, V, col = np.empty(m), np.zeros((m, m)), 0
+    for idx in condition_blocks(M):
+        wb, Vb = np.linalg.eigh(M[idx[:, :, None], idx[:, None, :]])
+        for b in range(len(idx)):
+            size = idx.shape[1]
+            w[col:col + size] = wb[b]
+            V[idx[b], col:col + size] = Vb[b]
+            col += size
+    order = np.argsort(w, kind="stable")
+    return w[order], V[:, order]
+
+
 def _weight_of_conditions(M, items, context):
     """(A Q A^T)^-1, with a clear error when some conditions carry no error or are dependent."""
     d = np.diag(M)
@@ -309,12 +347,18 @@ def _weight_of_conditions(M, items, context):
         raise AdjustmentError(f"{context}: conditions of {_names_of(bad, items)} involve no observation "
                               "with a standard deviation (give the model sigma or the value's sigma)")
     Ds = 1.0 / np.sqrt(d)
-    w, V = np.linalg.eigh(M * Ds[:, None] * Ds[None, :])
-    if w[0] <= 1e-12 * w[-1]:
-        rows = np.flatnonzero(np.abs(V[:, 0]) > 1e-3)
-        raise AdjustmentError(f"{context}: the conditions of {_names_of(rows, items)} are dependent "
-                              "(the same condition given twice?)")
-    return (V / w) @ V.T * Ds[:, None] * Ds[None, :]
+    S = M * Ds[:, None] * Ds[None, :]
+    inverse = np.zeros_like(M)
+    for idx in condition_blocks(S):             # the blocks in batches of equal size
+        w, V = np.linalg.eigh(S[idx[:, :, None], idx[:, None, :]])
+        dependent = np.flatnonzero(w[:, 0] <= 1e-12 * w[:, -1])
+        if dependent.size:
+            b = dependent[0]
+            rows = idx[b][np.abs(V[b, :, 0]) > 1e-3]
+            raise AdjustmentError(f"{context}: the conditions of {_names_of(rows, items)} are dependent "
+                                  "(the same condition given twice?)")
+        inverse[idx[:, :, None], idx[:, None, :]] = (V / w[:, None, :]) @ np.swapaxes(V, 1, 2)
+    return inverse * Ds[:, None] * Ds[None, :]
 
 
 def _solve_normal(N, g, nullity, names, context):

@@ -1,0 +1,77 @@
+"""Time to find the paper's approximations against the bundle adjustment, per network.
+
+    .venv/bin/python benchmarks/approximations.py [--no-ring] [--ring-photos 50 --ring-points 5000]
+
+Rows: every project in examples/ (its given approximations dropped), the
+notebook scenes of photolib.mission (the surface mission, the traverse
+benchmark), and the seeded ring network (photos on a ring looking inward,
+4 distances, a horizontal and a vertical plane) started from its own
+approximations: converged, iterations, seconds.  The adjustment is timed
+without the statistics (redundancy numbers, data snooping).
+"""
+import argparse
+import glob
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+from photolib.bundle import Bundle  # noqa: E402
+from photolib.mission import ring_mission, simulate_mission  # noqa: E402
+from photolib.project import ProjectError, bundle_datum, read_project, to_bundle  # noqa: E402
+
+
+def _time(bundle, **adjust):
+    """(seconds for the approximations, seconds for the adjustment, converged, iterations or the error)."""
+    for p in bundle.photos.values():
+        if p["sigma"] is None:
+            p["exterior"] = None
+    for q in bundle.points.values():
+        if q["sigma"] is None:
+            q["approximate"] = None
+    start = time.perf_counter()
+    bundle.initial_values()
+    found = time.perf_counter() - start
+    start = time.perf_counter()
+    try:
+        result = bundle.adjust(statistics=False, **adjust)
+    except Exception as exc:              # a failure is a result of the benchmark: print it
+        return found, time.perf_counter() - start, False, f"{type(exc).__name__}: {str(exc)[:60]}"
+    return found, time.perf_counter() - start, result.converged, result.iterations
+
+
+def networks(ring_photos, ring_points, ring=True):
+    """(name, bundle, adjust keywords) of every benchmarked network."""
+    root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples")
+    for path in sorted(glob.glob(os.path.join(root, "*.json"))):
+        try:
+            project = read_project(path)
+        except ProjectError:              # a model file of the sequential system
+            continue
+        options = project.options
+        yield (os.path.basename(path), to_bundle(project),
+               {"datum": bundle_datum(options["datum"]), "max_iterations": options["max_iterations"],
+                "tolerance": options["tolerance"]})
+    yield "surface mission (notebooks)", Bundle.from_mission(simulate_mission(0)), {}
+    yield "traverse benchmark (notebooks)", Bundle.from_mission(simulate_mission(0, n_photos=12, scene="benchmark")), {}
+    if ring:
+        m = ring_mission(0, n_photos=ring_photos, n_points=ring_points)
+        yield (f"ring {ring_photos} x {len(m.point_ids)} ({m.n_observations} photo coordinates)",
+               Bundle.from_mission(m), {})
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--no-ring", action="store_true")
+    parser.add_argument("--ring-photos", type=int, default=50)
+    parser.add_argument("--ring-points", type=int, default=5000)
+    args = parser.parse_args(argv)
+    print(f"{'network':<58} {'approximations s':>16} {'adjustment s':>12} {'converged':>9} {'iterations':>10}")
+    for name, bundle, adjust in networks(args.ring_photos, args.ring_points, not args.no_ring):
+        found, adjusted, converged, iterations = _time(bundle, **adjust)
+        print(f"{name:<58} {found:16.2f} {adjusted:12.2f} {str(converged):>9} {iterations!s:>10}")
+
+
+if __name__ == "__main__":
+    main()
