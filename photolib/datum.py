@@ -99,6 +99,36 @@ def datum_matrix(parameters, centre=None, size=None):
     return G
 
 
+def _single_rays(lin, G):
+    """G with the points seen on one photo only, and in no relative control, slid along their rays.
+
+    Such a point is tied to the network by its ray alone: control on it fixes
+    what moves it across its ray, not along it (it follows the ray).  Its rows
+    of G lose their component along the ray from its camera station, which
+    collinearity, Eq. (26), does not feel.
+    """
+    P = lin.parameters
+    photos = np.zeros(len(P.points), dtype=int)
+    station = np.zeros(len(P.points), dtype=int)
+    tied = np.zeros(len(P.points), dtype=bool)
+    for lt in lin.terms:
+        points = [u.index for u in lt.term.unknowns if u.kind == "point"]
+        if lt.term.name == "collinearity":
+            np.add.at(photos, points[0], 1)
+            station[points[0]] = next(u.index for u in lt.term.unknowns if u.kind == "photo")
+        elif lt.term.name != "point_coordinates":
+            for index in points:
+                tied[index] = True
+    lone = np.flatnonzero((photos == 1) & ~tied)
+    if not len(lone):
+        return G
+    ray = P.points[lone] - P.photos[station[lone], 3:]
+    ray /= np.maximum(np.linalg.norm(ray, axis=1, keepdims=True), 1e-300)
+    point = G["point"].copy()
+    point[lone] -= ray[:, :, None] * np.einsum("ni,nic->nc", ray, point[lone])[:, None, :]
+    return {**G, "point": point}
+
+
 def _block_G(G, unknown):
     c0, c1 = unknown.columns
     return G[unknown.kind][unknown.index, c0:c1]
@@ -204,7 +234,7 @@ def analyse(lin, exclude=(), strict=STRICT):
     """
     P = lin.parameters
     centre, size = centre_and_size(P)
-    G = datum_matrix(P, centre, size)
+    G = _single_rays(lin, datum_matrix(P, centre, size))
     RtR = np.zeros((7, 7))
     misclosure2 = 0.0
     for t, lt in enumerate(lin.terms):
@@ -470,7 +500,7 @@ WEAK_HOLD = 0.02    # smallest displacement of the held values by a free transfo
 def hold_rows(lin, kind=MinimalConstraints.KIND):
     """Rows of J G (n, 7) of the holds, each scaled by the size of its row of J (as in :func:`analyse`)."""
     centre, size = centre_and_size(lin.parameters)
-    G = datum_matrix(lin.parameters, centre, size)
+    G = _single_rays(lin, datum_matrix(lin.parameters, centre, size))
     rows = []
     for lt in lin.terms:
         if lt.term.kind == kind:

@@ -56,10 +56,18 @@ def initial_values(bundle, pair=None, up=(0.0, 1.0, 0.0)):
               for k, e in photos.items()}
     for k, p in bundle.photos.items():                  # the user's values win
         bundle.photos[k]["exterior"] = np.asarray(photos[k] if p["exterior"] is None else p["exterior"], float)
+    known = _full_control_points(bundle)          # a control point on one photo is not intersected: it is known
     for q, p in bundle.points.items():
-        bundle.points[q]["approximate"] = np.asarray(points[q] if p["approximate"] is None else p["approximate"],
-                                                     float)
+        value = p["approximate"] if p["approximate"] is not None else points.get(q, known.get(q))
+        bundle.points[q]["approximate"] = np.asarray(value, float)
     return report
+
+
+def _full_control_points(bundle):
+    """{point id: (X, Y, Z)} of the object points whose three coordinates a control_point item gives."""
+    return {item.points[0]: np.asarray(item.value, float) for item in bundle.control
+            if item.kind == "control_point" and item.points[0] in bundle.points
+            and item.value is not None and all(v is not None for v in item.value)}
 
 
 def _relative_pair(orientation, bundle, coords, pair, sigma):
@@ -95,7 +103,7 @@ def _build_block(orientation, bundle, coords, interiors, photos, points, report)
                                                      interiors[k], photo_id=k), float)
         report["resected"].append(k)
         _intersect_new(orientation, coords, photos, interiors, points, report)
-    missing = [q for q in bundle.points if q not in points]
+    missing = [q for q in bundle.points if q not in points and q not in _full_control_points(bundle)]
     if missing:
         raise BundleError(f"initial values: points {missing[:5]} could not be intersected")
 
