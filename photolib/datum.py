@@ -542,15 +542,24 @@ def _inner_rows(lin, basis, label, points=None):
 
 
 def describe_singular(solution):
-    """Words for the null space of a singular reduced system (used in its error message)."""
+    """Words for the null space of a singular reduced system (used in its error message).
+
+    Judged on the unit-free reduced matrix D S D of photolib.reduction (D =
+    ``solution.scale``): its weakest direction lies in the multipliers when
+    constraint rows on the photos depend on each other (a
+    ConstraintConflictError naming them is returned), in one photo when that
+    photo is not determined, in a similarity when the datum is not fixed.
+    """
     L, P = solution.L, solution.lin.parameters
-    S = solution.S
-    scale = np.sqrt(np.max(np.abs(S), axis=1))
-    scale = np.where(scale > 0, 1 / np.where(scale > 0, scale, 1), 0)
-    w, V = np.linalg.eigh(S * scale[:, None] * scale[None, :])
-    weakest = V[:, np.argmin(np.abs(w))] * scale
-    photo_part = weakest[:6 * L.n_photos].reshape(-1, 6)
-    share = np.sum(photo_part ** 2, axis=1)
+    scale = solution.scale
+    w, V = np.linalg.eigh(solution.S * scale[:, None] * scale[None, :])
+    unit_free = V[:, np.argmin(np.abs(w))]
+    n_y = 6 * L.n_photos
+    if np.sum(unit_free[n_y:] ** 2) > 0.5:
+        return solution.global_conflict(unit_free[n_y:])
+    weakest = unit_free * scale
+    photo_part = weakest[:n_y].reshape(-1, 6)
+    share = np.sum(unit_free[:n_y].reshape(-1, 6) ** 2, axis=1)
     if share.sum() > 0 and share.max() > 0.9 * share.sum():
         photo = int(np.argmax(share))
         return (f"photo {P.name('photo', photo)!r} is not determined: it observes too few points, or "

@@ -291,10 +291,13 @@ class ReducedSolution:
         # the global rows to unit norm over the scaled unknowns, as in _bordered_scale of the whole system
         k_scale = np.where(k_norm2 > 0, 1.0 / np.sqrt(np.where(k_norm2 > 0, k_norm2, 1.0)), 1.0)
         scale = np.concatenate([np.where(y_scale > 0, y_scale, 1.0), k_scale])[keep]
-        self._scale = scale
+        self.scale = scale
+        self.global_rows = global_rows or []
         self.condition = float(_scaled_condition(self.S, scale))
         if not np.isfinite(self.condition) or self.condition > CONDITION_LIMIT:
             message = describe_singular(self) if describe_singular else ""
+            if isinstance(message, ConstraintConflictError):
+                raise message
             raise SingularSystemError(message or f"the reduced normal equations are singular "
                                                  f"(condition {self.condition:.1e})")
         Se = self.S * scale[:, None] * scale[None, :]
@@ -306,6 +309,22 @@ class ReducedSolution:
         self._back_substitute()
         self._Sinv = None
         self._Qzz = self._Qzy = None
+
+    def global_conflict(self, weights):
+        """ConstraintConflictError naming the global rows (constraints on photos, datum rows) whose
+        unit-free ``weights`` (a near-null combination of their multipliers) are not negligible."""
+        L, lin = self.L, self.lin
+        owner = []                                   # (term, instance) of every global row, in row order
+        for t, rows in enumerate(L.term_rows):
+            if rows is not None and rows[0] == "k":
+                owner += [(t, n) for n in range(len(rows[1])) for _ in range(lin.terms[t].F.shape[1])]
+        labels = [None] * len(owner) + [gr.label for gr in self.global_rows for _ in range(gr.n_rows)]
+        owner += [None] * (len(labels) - len(owner))
+        involved = np.flatnonzero(np.abs(weights) > 0.1 * np.abs(weights).max())
+        rows = [owner[i] for i in involved if owner[i] is not None]
+        extra = [labels[i] for i in involved if labels[i] is not None]
+        return _conflict(lin, rows, f"condition {self.condition:.1e} of the unit-free reduced normal equations, "
+                                    f"above {CONDITION_LIMIT:.0e}, along a combination of their multipliers", extra)
 
     # -- elimination of the groups -----------------------------------------
 
@@ -373,7 +392,7 @@ class ReducedSolution:
         if self._Sinv is None:
             n = self.ny + self.nk
             inv = np.zeros((n, n))
-            inv[np.ix_(self.keep, self.keep)] = _scaled_inverse(self.S, self._scale)
+            inv[np.ix_(self.keep, self.keep)] = _scaled_inverse(self.S, self.scale)
             self._Sinv = inv
         return self._Sinv
 
@@ -500,7 +519,7 @@ def _group_rows(lin, group):
     return owner
 
 
-def dependent_rows(C, N):
+def _dependent_rows(C, N):
     """Which of the two ways a scaled bordered block [N C^T; C 0] is singular (unit-free).
 
     Returns (dependency, weights, smallest): ``dependency`` True when the
@@ -530,7 +549,7 @@ def dependent_rows(C, N):
 
 def _singular_group(lin, group, M, scale, condition):
     """The error for a singular group block: dependent (redundant or contradictory) constraints, or
-    undetermined points, decided on the unit-free block D M D (:func:`dependent_rows`)."""
+    undetermined points, decided on the unit-free block D M D (:func:`_dependent_rows`)."""
     L, P = lin.layout, lin.parameters
     points, shapes = L.members(group)
     names = [repr(P.name("point", p)) for p in points]
@@ -539,10 +558,12 @@ def _singular_group(lin, group, M, scale, condition):
     items = sorted({lin.terms[t].term.labels[n] for t, n in owner})
     Me = M * scale[:, None] * scale[None, :]
     if u < len(M):
-        dependency, weights, smallest = dependent_rows(Me[u:, :u], Me[:u, :u])
+        dependency, weights, smallest = _dependent_rows(Me[u:, :u], Me[:u, :u])
         if dependency:
             involved = np.flatnonzero(np.max(np.abs(weights), axis=1) > 0.1 * np.abs(weights).max())
-            return _conflict(lin, owner[involved], smallest, condition)
+            return _conflict(lin, owner[involved], f"smallest singular value {smallest:.1e} of their unit-free "
+                             f"rows; condition {condition:.1e} of the unit-free normal equations, above "
+                             f"{CONDITION_LIMIT:.0e}")
     if len(shapes) and u == len(M):
         return SingularSystemError(f"shape {P.name('shape', shapes[0])!r} has no condition")
     what = f"point {names[0]}" if len(names) == 1 else f"points {', '.join(names)}"
@@ -554,7 +575,7 @@ def _singular_group(lin, group, M, scale, condition):
                                f"above {CONDITION_LIMIT:.0e})")
 
 
-def _conflict(lin, rows, smallest, condition, extra=()):
+def _conflict(lin, rows, evidence, extra=()):
     """ConstraintConflictError naming the control items (and points) of the dependent ``rows``
     ((term, instance) pairs) and, from ``extra``, global rows by label."""
     P = lin.parameters
@@ -563,16 +584,14 @@ def _conflict(lin, rows, smallest, condition, extra=()):
         term = lin.terms[t].term
         items.append(term.labels[n])
         for unknown in term.unknowns:
-            kind = unknown.kind if unknown.kind != "photo" else "photo"
             if unknown.kind in ("point", "photo"):
-                points.append(P.name(kind, unknown.index[n]))
+                points.append(P.name(unknown.kind, unknown.index[n]))
     items = sorted(set(items) | set(extra))
     points = list(dict.fromkeys(points))
     on = f" on {', '.join(map(repr, points))}" if points else ""
     return ConstraintConflictError(
         f"constraints {', '.join(map(repr, items))}{on} are redundant or contradict each other: a combination "
-        f"of their rows vanishes (smallest singular value {smallest:.1e} of their unit-free rows; condition "
-        f"{condition:.1e} of the unit-free normal equations, above {CONDITION_LIMIT:.0e}); remove or correct one")
+        f"of their rows vanishes ({evidence}); remove or correct one")
 
 
 def solve_reduced(lin, global_rows=None):

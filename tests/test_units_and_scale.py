@@ -1,0 +1,181 @@
+"""Any units and any size (issue 8, section 3): rank and conflict decisions are unit-free.
+
+examples/surface.json is adjusted as written, scaled in object space by a
+factor, relabelled in other length units and with tiny photo-coordinate
+sigmas: the same s0 and redundancy, coordinates scaled accordingly.  A true
+conflict is still reported and names its items (and only those); X, Y held
+exactly on a point of a plane and a full control point seen on one photo
+(the documented case) converge.
+"""
+import copy
+import re
+from functools import lru_cache
+
+import numpy as np
+import pytest
+
+from photolib import project as pj
+from photolib.adjustment import ConstraintConflictError
+from photolib.rotation import rotation_opk
+
+EXAMPLE = pj.load_json("examples/surface.json")
+LENGTH_KINDS = ("distance", "sphere", "circle", "control_point")   # the kinds whose value is a length
+
+
+def _scale(value, factor):
+    if isinstance(value, list):
+        return [None if v is None else v * factor for v in value]
+    if isinstance(value, dict):
+        return {k: None if v is None else v * factor for k, v in value.items()}
+    return None if value is None else value * factor
+
+
+def scaled(data, factor):
+    """The project with its object space scaled by ``factor``: every object-space length (control
+    values and their sigmas, approximations, camera stations); photo coordinates and focal
+    lengths are photo lengths and stay, angles stay."""
+    data = copy.deepcopy(data)
+    for item in data["control"]:
+        if item["type"] in LENGTH_KINDS:
+            for key in ("value", "sigma"):
+                if key in item:
+                    item[key] = _scale(item[key], factor)
+    for point in data["points"]:
+        if "approximate" in point:
+            point["approximate"] = _scale(point["approximate"], factor)
+        if "control" in point:
+            point["control"] = {k: _scale(v, factor) for k, v in point["control"].items()}
+    for photo in data["photos"]:
+        if "exterior" in photo:
+            photo["exterior"].update({k: photo["exterior"][k] * factor for k in "XYZ"})
+    return data
+
+
+def adjust(data):
+    project = pj.validate_project(data, source="test")
+    bundle = pj.to_bundle(project)
+    return bundle.adjust(datum=pj.bundle_datum(project.options["datum"]), max_iterations=20,
+                         tolerance=project.options["tolerance"], statistics=False)
+
+
+@lru_cache(maxsize=None)
+def reference():
+    return adjust(copy.deepcopy(EXAMPLE))
+
+
+def assert_same_network(result, factor, sigma_factor=1.0):
+    """Same s0 (times the sigma factor), redundancy and coordinates (over the scale factor)."""
+    ref = reference()
+    assert result.redundancy == ref.redundancy
+    assert result.sigma0 * sigma_factor == pytest.approx(ref.sigma0, rel=1e-9)
+    points = np.array([result.points[q] for q in ref.points]) / factor
+    expected = np.array(list(ref.points.values()))
+    size = np.sqrt(np.mean(np.sum((expected - expected.mean(axis=0)) ** 2, axis=1)))
+    assert np.max(np.abs(points - expected)) <= 1e-9 * size
+
+
+@pytest.mark.parametrize("factor", [1e-3, 1e-2, 0.03, 0.1, 10.0, 1e2, 1e3])
+def test_a_scaled_network_gives_the_same_s0_and_scaled_coordinates(factor):
+    result = adjust(scaled(EXAMPLE, factor))
+    assert_same_network(result, factor)
+    # the condition tested against CONDITION_LIMIT is unit-free: the same at every size (up to the basis that
+    # the inner constraints choose in the free space); the old estimate grew by 1e5 from 1e3 down to 1e-2
+    assert result.iteration.solution.condition == pytest.approx(reference().iteration.solution.condition, rel=0.1)
+
+
+@pytest.mark.parametrize("unit", ["mm", "cm", "km", "um", "ft", "in"])
+def test_a_network_relabelled_in_other_units_is_the_same_network(unit):
+    data = copy.deepcopy(EXAMPLE)
+    data["units"]["length"] = unit
+    assert_same_network(adjust(data), pj.LENGTH_UNITS[unit])
+
+
+@pytest.mark.parametrize("sigma", [2e-5, 1e-5])
+def test_tiny_photo_coordinate_sigma_is_no_false_conflict(sigma):
+    data = copy.deepcopy(EXAMPLE)
+    for observation in data["photo_coordinates"]:
+        observation["sigma"] = sigma
+    result = adjust(data)
+    assert result.converged and result.redundancy == reference().redundancy
+
+
+@pytest.mark.parametrize("factor", [4e-3, 1e-4, 1e-6])
+def test_a_uniform_change_of_the_sigmas_scales_s0_only(factor):
+    data = copy.deepcopy(EXAMPLE)
+    for observation in data["photo_coordinates"]:
+        observation["sigma"] *= factor
+    for item in data["control"]:
+        if "sigma" in item:
+            item["sigma"] = _scale(item["sigma"], factor)
+    assert_same_network(adjust(data), 1.0, sigma_factor=factor)
+
+
+def _conflict_message(data):
+    with pytest.raises(ConstraintConflictError) as info:
+        adjust(data)
+    message = str(info.value)
+    smallest = re.search(r"(smallest singular value|condition) ([0-9.e+-]+)", message)
+    assert smallest, message
+    # the number reported agrees with the decision: a dependency, not a value of order one
+    value = float(smallest.group(2))
+    assert value < 1e-6 if smallest.group(1).startswith("smallest") else value > 1e12
+    return message
+
+
+@pytest.mark.parametrize("factor", [1.0, 0.03])
+def test_contradicting_exact_distances_are_a_conflict_naming_both_and_only_them(factor):
+    data = scaled(EXAMPLE, factor)
+    data["control"] += [{"type": "distance", "points": ["rock_1", "boom_2"], "value": 2.0 * factor, "name": "tape A"},
+                        {"type": "distance", "points": ["rock_1", "boom_2"], "value": 2.1 * factor, "name": "tape B"}]
+    message = _conflict_message(data)
+    assert "'tape A', 'tape B'" in message
+    for other in ("rock face", "antenna boom", "rock face angle"):   # in the same group, not in the conflict
+        assert repr(other) not in message
+
+
+def test_contradicting_exact_camera_distances_are_a_conflict_naming_both():
+    data = copy.deepcopy(EXAMPLE)
+    data["control"] += [{"type": "distance", "points": ["P1", "P3"], "value": 2.0, "name": "base A"},
+                        {"type": "distance", "points": ["P1", "P3"], "value": 2.1, "name": "base B"}]
+    message = _conflict_message(data)
+    assert "'base A', 'base B'" in message and "base P1-P2" not in message
+
+
+@pytest.mark.parametrize("factor", [1.0, 0.03])
+def test_x_y_held_exactly_on_a_point_of_a_plane_converges(factor):
+    slab = reference().points["slab_1"] * factor
+    data = scaled(EXAMPLE, factor)
+    data["control"].append({"type": "control_point", "points": ["slab_1"], "value": [slab[0], slab[1], None],
+                            "name": "slab XY"})
+    result = adjust(data)
+    assert result.redundancy == reference().redundancy
+    assert result.sigma0 == pytest.approx(reference().sigma0, rel=1e-9)
+    np.testing.assert_allclose(result.points["slab_1"][:2], slab[:2], rtol=0, atol=1e-12 * factor)
+
+
+def _photo_coordinates(photo, X):
+    """(x, y) of object point X on a photo of the reference adjustment (file units)."""
+    exterior = reference().photos[photo["id"]]
+    u = rotation_opk(*exterior[:3]) @ (X - exterior[3:])
+    f, (x0, y0) = photo["focal_length"], photo["principal_point"]
+    return x0 - f * u[0] / u[2], y0 - f * u[1] / u[2]
+
+
+@pytest.mark.parametrize("factor, sigma, shift", [(1.0, None, 0.0), (0.01, None, 0.0), (1.0, 0.01, 0.0),
+                                                  (1.0, None, 0.5)])
+def test_a_full_control_point_seen_on_one_photo_works(factor, sigma, shift):
+    """docs/project-format.md: 'one [photo] is enough for a point whose three coordinates are all known'."""
+    X = reference().points["rock_3"] + np.array([0.3, -0.2, 0.1])
+    x, y = _photo_coordinates(EXAMPLE["photos"][0], X)
+    known = (X + shift) * factor              # shift: the known value away from the approximations' frame
+    data = scaled(EXAMPLE, factor)
+    control = {"X": known[0], "Y": known[1], "Z": known[2]}
+    if sigma is not None:
+        control["sigma"] = sigma * factor
+    data["points"].append({"id": "survey", "control": control})
+    data["photo_coordinates"].append({"photo": "P1", "point": "survey", "x": x, "y": y, "sigma": 0.005})
+    result = adjust(data)
+    # its ray fixes two translations that were free: nothing else changes
+    assert result.redundancy == reference().redundancy
+    assert result.sigma0 == pytest.approx(reference().sigma0, rel=1e-9)
+    np.testing.assert_allclose(result.points["survey"], known, rtol=0, atol=1e-9 * factor)
