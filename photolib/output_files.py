@@ -48,6 +48,9 @@ def _final_path(option, given):
     if str(given) == "" or path.name in ("", ".", ".."):
         raise OutputError(f"{option} {given!r}: not a file name")
     final = Path(os.path.abspath(path))
+    if _names_a_device(final) or _names_a_device(path.resolve()):
+        raise OutputError(f"{option} {given}: names a device or a file descriptor (/dev, /proc), not a regular "
+                          "file; use - for standard output")
     if path.is_symlink():
         final = path.resolve()                 # write the link's target; the link stays a link
     else:
@@ -65,6 +68,12 @@ def _final_path(option, given):
                           "written to regular files only (use - for standard output)")
     _check_folder(option, given, final.parent)
     return final
+
+
+def _names_a_device(path):
+    """True for paths in /dev (but /dev/shm) and /proc: /dev/stdout resolves to whatever fd 1 is."""
+    parts = Path(path).parts
+    return len(parts) > 2 and parts[0] == os.sep and (parts[1] == "proc" or (parts[1] == "dev" and parts[2] != "shm"))
 
 
 def _check_folder(option, given, folder):

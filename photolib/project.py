@@ -104,14 +104,17 @@ def _parse_int(text):
 
 def _nesting_depth(value):
     """The depth of nested lists and objects of parsed JSON, without recursion."""
-    deepest, stack = 0, [(value, 1)]
+    if not isinstance(value, (list, dict)):
+        return 0
+    deepest, stack = 1, [(value, 1)]
     while stack:
         item, depth = stack.pop()
-        if isinstance(item, (list, dict)):
-            deepest = max(deepest, depth)
-            if depth > MAX_NESTING:
-                break
-            stack.extend((v, depth + 1) for v in (item.values() if isinstance(item, dict) else item))
+        deepest = max(deepest, depth)
+        if depth > MAX_NESTING:
+            break
+        for child in (item.values() if isinstance(item, dict) else item):
+            if isinstance(child, (list, dict)):
+                stack.append((child, depth + 1))
     return deepest
 
 

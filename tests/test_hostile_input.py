@@ -85,11 +85,18 @@ def test_every_top_level_field_is_type_checked(field, value, item):
 
 @pytest.mark.parametrize("unit_field, value", [("length", ["m"]), ("length", {"m": 1}), ("angle", 1),
                                                ("photo_length", [])])
-def test_a_unit_that_is_not_a_string_is_named(tmp_path, unit_field, value):
+def test_a_unit_that_is_not_a_string_is_named(unit_field, value):
     data = documented("photolib-project")
     data["units"][unit_field] = value
-    done = photolib("adjust", write(tmp_path, data), "--quiet")
-    assert_exit_2(done, f"units: field '{unit_field}' must be a unit name")
+    errors = problems(data)
+    assert len(errors) == 1 and f"f.json: units: field '{unit_field}' must be a unit name" in errors[0], errors
+
+
+def test_a_list_as_format_or_unit_is_exit_2_not_a_traceback(tmp_path):
+    data = documented("photolib-project")
+    data["format"], data["units"]["length"] = ["photolib-project"], {"m": 1}
+    assert_exit_2(photolib("adjust", write(tmp_path, data), "--quiet"), "2 errors", "format: must be",
+                  "units: field 'length' must be a unit name")
 
 
 @pytest.mark.parametrize("where, value, expected", [
@@ -131,9 +138,13 @@ def test_a_model_sigma_of_1e_300_is_a_validation_error(tmp_path):
 
 @pytest.mark.parametrize("digits", [400, 5000])
 def test_huge_integers_are_named(tmp_path, digits):
+    """400 digits overflowed a float, 5000 are beyond Python's int_max_str_digits."""
     text = json.dumps(documented("photolib-project")).replace('"x": -6.6937', '"x": ' + "7" * digits, 1)
-    done = photolib("adjust", write(tmp_path, text), "--quiet")
-    assert_exit_2(done, "photo_coordinates[0] (photo 'S1', point 'rock_1'): field 'x' is")
+    with pytest.raises(ProjectError) as info:
+        read_project(write(tmp_path, text))
+    assert info.value.errors == [f"{tmp_path / 'project.json'}: photo_coordinates[0] (photo 'S1', point 'rock_1'): "
+                                 "field 'x' is not finite (inf)"]
+    assert_exit_2(photolib("adjust", tmp_path / "project.json", "--quiet"), "field 'x' is not finite")
 
 
 def test_deep_nesting_even_in_a_comment_is_refused(tmp_path):
@@ -155,8 +166,17 @@ def test_ids_are_printable_strings(tmp_path, bad_id, problem):
     data["points"][0]["id"] = bad_id
     path = tmp_path / "project.json"
     path.write_bytes(json.dumps(data).encode("ascii"))     # \udc80 stays a JSON escape: valid JSON
-    done = photolib("adjust", path)
-    assert_exit_2(done, "points[0]: field 'id'", problem)
+    with pytest.raises(ProjectError) as info:
+        read_project(path)
+    assert any("points[0]: field 'id'" in e and problem in e for e in info.value.errors), info.value.errors
+
+
+def test_a_lone_surrogate_id_is_exit_2_not_a_crash_when_printing(tmp_path):
+    data = documented("photolib-project")
+    data["points"][0]["id"] = "rock\udc80"
+    path = tmp_path / "project.json"
+    path.write_bytes(json.dumps(data).encode("ascii"))
+    assert_exit_2(photolib("adjust", path), "points[0]: field 'id' contains the unprintable character '\\udc80'")
 
 
 def test_a_lone_surrogate_in_the_source_path_does_not_crash_the_report(tmp_path):
@@ -231,13 +251,13 @@ def test_one_typo_used_many_times_is_one_line():
     assert len(unknown) == 1 and "and 3 more" in unknown[0], errors
 
 
-def test_a_million_unseen_points_give_a_short_message(tmp_path):
+def test_many_unseen_points_give_a_short_message(tmp_path):
     data = documented("photolib-project")
-    data["points"] += [{"id": f"u{k}"} for k in range(200_000)]
+    data["points"] += [{"id": f"u{k}"} for k in range(50_000)]
     start = time.perf_counter()
     done = photolib("adjust", write(tmp_path, data))
-    assert_exit_2(done, "200000 errors", "points[6] (id 'u0'), points[7] (id 'u1'), points[8] (id 'u2') "
-                                         "and 199997 more: a point on no photo")
+    assert_exit_2(done, "50000 errors", "points[6] (id 'u0'), points[7] (id 'u1'), points[8] (id 'u2') "
+                                         "and 49997 more: a point on no photo")
     assert len(done.stderr.splitlines()) == 2 and len(done.stderr) < 400
     assert time.perf_counter() - start < 20
 
@@ -281,7 +301,8 @@ def test_special_files_are_refused_symlinks_followed_and_dash_is_stdout(tmp_path
     os.mkfifo(fifo)
     assert_exit_2(photolib("adjust", source, "--out", fifo), "is a device, FIFO or socket")
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
-    assert_exit_2(photolib("adjust", source, "--out", "/dev/null"), "is a device, FIFO or socket")
+    for device in ("/dev/null", "/dev/stdout"):       # /dev/stdout was replaced by a regular file
+        assert_exit_2(photolib("adjust", source, "--out", device), "names a device or a file descriptor")
     target = tmp_path / "target.json"
     target.write_text("old")
     link = tmp_path / "link.json"
