@@ -401,7 +401,7 @@ def linearize(parameters, layout, residuals):
             Q = np.concatenate([a.observed_sigma(term.n) for a in term.observed if a.sigma is not None],
                                axis=1) ** 2
             AQA = (A * Q[:, None, :]) @ np.swapaxes(A, 1, 2)
-            singular = np.abs(np.linalg.det(AQA)) <= 1e-300
+            singular = _insensitive(AQA)
             if singular.any():
                 raise SingularSystemError(f"{term.kind or term.name} {term.labels[np.flatnonzero(singular)[0]]!r}: "
                                           "the condition does not depend on its observation here "
@@ -410,6 +410,16 @@ def linearize(parameters, layout, residuals):
             lin.w = F - matvec(A, v) if v is not None else F
         out.append(lin)
     return Linearization(parameters, layout, out, residuals)
+
+
+def _insensitive(AQA):
+    """Instances whose A Q A^T is singular, judged unit-free: a zero diagonal (dF/dl = 0), or rows
+    dependent in the correlation form D A Q A^T D, D = diag(A Q A^T)^(-1/2)."""
+    d = np.diagonal(AQA, axis1=1, axis2=2)
+    positive = np.all(d > 0, axis=1)
+    scale = 1.0 / np.sqrt(np.where(d > 0, d, 1.0))
+    correlation = AQA * scale[:, :, None] * scale[:, None, :]
+    return ~positive | (np.abs(np.linalg.det(correlation)) <= 1e-12)
 
 
 def residual_update(lin, solution):

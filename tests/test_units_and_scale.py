@@ -179,3 +179,17 @@ def test_a_full_control_point_seen_on_one_photo_works(factor, sigma, shift):
     assert result.redundancy == reference().redundancy
     assert result.sigma0 == pytest.approx(reference().sigma0, rel=1e-9)
     np.testing.assert_allclose(result.points["survey"], known, rtol=0, atol=1e-9 * factor)
+
+
+def test_the_sensitivity_of_a_condition_to_its_observations_is_judged_unit_free():
+    """A Q A^T of a control point with tiny sigmas (det 1e-330) is regular; dF/dl = 0 is still caught."""
+    from photolib import adjustment as adj
+    from photolib.terms import _insensitive
+    params = adj.Parameters(np.zeros((0, 6)), np.array([[1.0, 2.0, 3.0]]), np.zeros((0, 4)), [], ["q"])
+    term = adj.Term("point_coordinates", [adj.Unknown("point", [0]), adj.Observed([[1.0, 2.0, 3.0]], 1e-110)],
+                    ["tiny sigma"], "control point")
+    layout = adj.Layout(params, [term])
+    lin = adj.linearize(params, layout, adj.zero_residuals(layout.terms))
+    assert np.isfinite(lin.terms[0].W).all()
+    AQA = np.array([[[1e-30, 0.0], [0.0, 0.0]], [[2.0, 2.0], [2.0, 2.0]], [[1e-200, 0.0], [0.0, 1e-200]]])
+    assert list(_insensitive(AQA)) == [True, True, False]
