@@ -569,7 +569,7 @@ def approach_start(params, terms, info, dense=False, tolerance=APPROACH_TOLERANC
     kept = [t for t in terms if t.kind != datum_module.MinimalConstraints.KIND
             and not any(u.kind == "shape" for u in t.unknowns)]
     start = adj.Parameters(params.photos, params.points, np.zeros((0, 4)), list(params.photo_ids),
-                           list(params.point_ids))
+                           list(params.point_ids), rotations=params.rotations)
     report = {"ran": True, "iterations": 0, "history": [], "shapes": [], "error": None}
     try:
         approached = adj.iterate(start, kept, datum_module.InnerConstraints(), max_iterations=max_iterations,
@@ -589,7 +589,7 @@ def approach_start(params, terms, info, dense=False, tolerance=APPROACH_TOLERANC
         return params, report
     report["iterations"] = len(report["history"])
     out = params.copy()
-    out.photos, out.points = values.photos.copy(), values.points.copy()
+    out.photos, out.points, out.rotations = values.photos.copy(), values.points.copy(), values.rotations.copy()
     for s, refs in enumerate(info["shape_refs"]):
         X = np.array([out.photos[n, 3:] if kind == "station" else out.points[n] for kind, n in refs])
         fit = fit_sphere if params.shape_kinds[s] == "sphere" else fit_circle

@@ -6,6 +6,7 @@ import numpy as np
 from . import adjustment as adj
 from . import statistics as stats_module
 from .bundle_terms import PHOTO_COORDINATES
+from .attitude import GIMBAL_LOCK, near_gimbal_lock, opk_jacobian
 
 __all__ = ["BundleResult"]
 
@@ -14,7 +15,9 @@ class BundleResult:
     """Estimates, cofactors, statistics and datum report of a bundle adjustment.
 
     Attributes: ``photos`` {id: (6,)} exterior orientation (omega, phi,
-    kappa, Xc, Yc, Zc); ``points`` {id: (3,)}; ``shapes`` {item name: (4,)};
+    kappa, Xc, Yc, Zc); ``rotations`` {id: (3, 3)} R of each photo (the
+    attitude the adjustment carries; omega, phi, kappa follow from it, see
+    :meth:`gimbal_lock`); ``points`` {id: (3,)}; ``shapes`` {item name: (4,)};
     ``history`` [{iteration, max_correction, sigma0, datum_rows}];
     ``datum`` the DatumAnalysis at the solution (``datum_initial`` at the
     approximations); ``datum_method``; ``redundancy``; ``sigma0``;
@@ -30,6 +33,7 @@ class BundleResult:
         P = iteration.parameters
         self.parameters = P
         self.photos = {pid: P.photos[k].copy() for k, pid in enumerate(P.photo_ids)}
+        self.rotations = {pid: P.rotations[k].copy() for k, pid in enumerate(P.photo_ids)}
         self.points = {qid: P.points[j].copy() for j, qid in enumerate(P.point_ids)}
         self.shapes = {sid: P.shapes[s].copy() for s, sid in enumerate(P.shape_ids)}
         self.shape_kinds = dict(zip(P.shape_ids, P.shape_kinds))
@@ -101,17 +105,38 @@ class BundleResult:
         """Covariance matrix of a photo (6 x 6), point (3 x 3) or shape (4 x 4) by id.
 
         A priori (sigma0 = 1: the standard deviations given are absolute),
-        or scaled by the a posteriori variance factor.
+        or scaled by the a posteriori variance factor.  A photo's is that of
+        (omega, phi, kappa, Xc, Yc, Zc), propagated from the attitude
+        increment (not finite for omega and kappa at gimbal lock: use
+        ``attitude=True`` for (d_omega, d_phi, d_kappa, Xc, Yc, Zc)).
         """
         return self.joint_covariance([key], a_posteriori)
 
-    def joint_covariance(self, keys, a_posteriori=False):
-        """Covariance matrix of several photos / points / shapes together (ids in order)."""
+    def joint_covariance(self, keys, a_posteriori=False, attitude=False):
+        """Covariance matrix of several photos / points / shapes together (ids in order).
+
+        ``attitude``: photos in the adjustment's unknowns (the increment
+        dtheta of R <- R(dtheta) R, regular at every attitude) instead of
+        omega, phi, kappa.
+        """
         L, sol = self.iteration.linearization.layout, self.iteration.solution
         refs = [L.ref(self._ref(self._kind_of(k), k)) for k in keys]
         blocks = [[sol.cofactor(a, b)[0] for b in refs] for a in refs]
         Q = np.block(blocks)
+        if not attitude:
+            T = _block_diagonal([opk_jacobian(self.rotations[k])[0] if self._kind_of(k) == "photo"
+                                 else np.eye(adj.SIZES[self._kind_of(k)]) for k in keys])
+            with np.errstate(invalid="ignore"):
+                Q = T @ Q @ T.T
         return Q * (self.sigma0 ** 2 if a_posteriori else 1.0)
+
+    def attitude_covariance(self, key, a_posteriori=False):
+        """Covariance (6 x 6) of a photo's attitude increment and station (d_omega, d_phi, d_kappa, Xc, Yc, Zc)."""
+        return self.joint_covariance([key], a_posteriori, attitude=True)
+
+    def gimbal_lock(self):
+        """Ids of the photos with phi within GIMBAL_LOCK of +-pi/2 (omega and kappa nearly undefined)."""
+        return [pid for pid, e in self.photos.items() if near_gimbal_lock(e[1])]
 
     def standard_deviations(self, key, a_posteriori=False):
         return np.sqrt(np.diag(self.covariance(key, a_posteriori)))
@@ -122,11 +147,16 @@ class BundleResult:
         ref = L.ref(adj.Unknown("point", np.arange(len(self.points))))
         return sol.cofactor(ref, ref)
 
-    def photo_covariances(self):
-        """(P, 6, 6) a priori covariances of all photos."""
+    def photo_covariances(self, attitude=False):
+        """(P, 6, 6) a priori covariances of all photos (of the attitude increments with ``attitude``)."""
         L, sol = self.iteration.linearization.layout, self.iteration.solution
         ref = L.ref(adj.Unknown("photo", np.arange(len(self.photos))))
-        return sol.cofactor(ref, ref)
+        Q = sol.cofactor(ref, ref)
+        if attitude:
+            return Q
+        T = opk_jacobian(self.parameters.rotations)
+        with np.errstate(invalid="ignore"):
+            return T @ Q @ np.swapaxes(T, 1, 2)
 
     def distance(self, first, second):
         """Adjusted distance between two points (or camera stations) and its a priori standard deviation."""
@@ -175,6 +205,17 @@ class BundleResult:
 
     # -- report -----------------------------------------------------------------
 
+    def gimbal_lock_words(self):
+        """Lines on the photos near gimbal lock, each with its rotation matrix R (empty when none)."""
+        lines = []
+        for pid in self.gimbal_lock():
+            R = self.rotations[pid]
+            lines.append(f"photo {pid!r}: phi = {np.degrees(self.photos[pid][1]):.4f} deg, within "
+                         f"{np.degrees(GIMBAL_LOCK):g} deg of +-90 (gimbal lock: omega and kappa are not "
+                         "separately defined, only omega -+ kappa); R = "
+                         + "[" + "; ".join(" ".join(f"{v:+.9f}" for v in row) for row in R) + "]")
+        return lines
+
     def summary(self):
         """A readable summary of the adjustment."""
         lines = [f"bundle: {len(self.photos)} photos, {len(self.points)} points, {len(self.shapes)} shapes; "
@@ -193,6 +234,7 @@ class BundleResult:
             lines.append(f"datum: {self.datum_method}" + (f" ({self.surplus_constraints} more rows than the "
                          "defect: they act as control)" if self.surplus_constraints > 0 else ""))
             lines.append(self.datum.summary())
+        lines += self.gimbal_lock_words()
         if self.misclosures:
             worst = max(self.misclosures, key=self.misclosures.get)
             lines.append(f"largest constraint misclosure after adjustment: {self.max_misclosure:.2e} ({worst})")
@@ -208,3 +250,13 @@ class BundleResult:
             lines.append(f"flagged by data snooping: {len(flagged)}"
                          + ("".join(f"\n  w = {w:+.2f}  {k} {l} {c}" for k, l, c, w in flagged[:10])))
         return "\n".join(lines)
+
+
+def _block_diagonal(blocks):
+    n = sum(b.shape[0] for b in blocks)
+    out = np.zeros((n, n))
+    k = 0
+    for b in blocks:
+        out[k:k + b.shape[0], k:k + b.shape[0]] = b
+        k += b.shape[0]
+    return out

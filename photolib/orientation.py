@@ -35,8 +35,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .attitude import collinearity_at, opk_jacobian
 from .generated.collinearity import collinearity
-from .rotation import rotation_opk, opk_from_matrix
+from .rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
 
 __all__ = [
     "OrientationError", "RelativeOrientation", "project", "camera_coordinates",
@@ -78,6 +79,11 @@ def camera_coordinates(exterior, object_points):
 def in_front(exterior, object_points):
     """Boolean array: True where a point is in front of the camera (W < 0)."""
     return camera_coordinates(exterior, object_points)[..., 2] < 0.0
+
+
+def in_front_at(rotation, station, object_points):
+    """:func:`in_front` for a camera given by its rotation matrix R and station."""
+    return (np.asarray(object_points, dtype=float) - station) @ np.asarray(rotation)[2] < 0.0
 
 
 # ----------------------------------------------------------------------------
@@ -346,7 +352,9 @@ class RelativeOrientation:
     ``redundancy`` = 4 n - (5 + 3 n) = n - 5; ``condition`` of the reduced
     (Jacobi-scaled) 5x5 normal matrix; ``covariance`` (6, 6) of
     ``exterior_right`` (rank 5: the base moves only on the unit sphere),
-    sigma0^2 times the inverse of the reduced normal matrix.
+    sigma0^2 times the inverse of the reduced normal matrix, propagated from
+    the attitude increment (photolib.attitude.opk_jacobian; not finite for
+    omega and kappa at gimbal lock); ``rotation_right`` the right photo's R.
     """
     exterior_left: np.ndarray
     exterior_right: np.ndarray
@@ -358,6 +366,7 @@ class RelativeOrientation:
     iterations: int
     condition: float = field(default=np.nan)
     covariance: np.ndarray = field(default=None, repr=False)
+    rotation_right: np.ndarray = field(default=None, repr=False)
 
     @property
     def base(self):
@@ -427,9 +436,11 @@ def relative_orientation(coords_left, coords_right, interior_left, interior_righ
     """Relative orientation of a stereo pair from photo coordinates alone.
 
     The paper's path: the left photo held fixed (exterior all zeros), the base
-    of unit length.  Five parameters of the right photo: omega, phi, kappa and
-    the direction of the base b (|b| = 1 kept exactly: each step moves b in
-    its tangent plane, two parameters, and renormalises).
+    of unit length.  Five parameters of the right photo: its attitude,
+    corrected by the local increment R <- R(dtheta) R (any attitude, the
+    generated ``collinearity_increment``), and the direction of the base b
+    (|b| = 1 kept exactly: each step moves b in its tangent plane, two
+    parameters, and renormalises).
 
     Start: the linear eight-point algorithm on normalised rays with Hartley
     normalisation (needs >= 8 common points, not all coplanar), decomposed into
@@ -489,9 +500,9 @@ def relative_orientation(coords_left, coords_right, interior_left, interior_righ
     first_error = None
     for ext, X in starts:
         try:
-            ext, X, F_l, F_r, S, iterations = _relative_gauss_newton(
+            ext, R, X, F_l, F_r, S, iterations = _relative_gauss_newton(
                 ext, X, xl, xr, interior_left, interior_right, ids, label, max_iterations, tol)
-            behind = ~((X[:, 2] < 0) & in_front(ext, X))
+            behind = ~((X[:, 2] < 0) & in_front_at(R, ext[3:], X))
             if behind.any():
                 raise OrientationError(f"{label}: model points behind a camera (wrong start or blunders): "
                                        f"{[ids[i] for i in np.flatnonzero(behind)[:5]]}")
@@ -504,27 +515,30 @@ def relative_orientation(coords_left, coords_right, interior_left, interior_righ
     weight = 1.0 if sigma is None else 1.0 / sigma ** 2
     vtpv = weight * (np.sum(F_l ** 2) + np.sum(F_r ** 2))
     sigma0 = float(np.sqrt(vtpv / redundancy)) if redundancy > 0 else float("nan")
-    T = np.zeros((6, 5))                       # (omega, phi, kappa, tangent 1, 2) -> exterior_right
-    T[:3, :3] = np.eye(3)
+    T = np.zeros((6, 5))                       # (dtheta, tangent 1, 2) -> exterior_right
+    T[:3, :3] = opk_jacobian(R)[0, :3, :3]     # not finite for omega, kappa at gimbal lock
     T[3:, 3:] = _tangent_basis(ext[3:])
-    covariance = sigma0 ** 2 * T @ np.linalg.inv(weight * S) @ T.T
+    with np.errstate(invalid="ignore"):
+        covariance = sigma0 ** 2 * T @ np.linalg.inv(weight * S) @ T.T
     return RelativeOrientation(
         exterior_left=np.zeros(6), exterior_right=ext,
         model_points={i: X[k].copy() for k, i in enumerate(ids)},
         residuals=np.hstack([F_l, F_r]), sigma0=sigma0, point_ids=ids,
-        redundancy=redundancy, iterations=iterations, condition=_scaled_condition(S), covariance=covariance)
+        redundancy=redundancy, iterations=iterations, condition=_scaled_condition(S), covariance=covariance,
+        rotation_right=R)
 
 
-def _relative_normals(ext, X, xl, xr, interior_left, interior_right):
-    """Misclosures and normal-equation blocks of the pair at (ext, X), Eq. (26).
+def _relative_normals(R, b, X, xl, xr, interior_left, interior_right):
+    """Misclosures and normal-equation blocks of the pair at (R, b, X), Eq. (26).
 
-    Unknowns: p = (omega, phi, kappa, two base directions in the tangent plane
-    of b) and the model points; A = dF_right/dp (chain rule: the generated
-    base columns times the tangent basis), B = dF/dX (generated).
+    Unknowns: p = (the increment dtheta of the right attitude R <- R(dtheta) R,
+    two base directions in the tangent plane of b) and the model points;
+    A = dF_right/dp (the generated ``collinearity_increment``, its base
+    columns times the tangent basis), B = dF/dX (generated).
     """
     F_l, J_l = collinearity(np.zeros(6), X, xl, interior_left)
-    F_r, J_r = collinearity(ext, X, xr, interior_right)
-    E2 = _tangent_basis(ext[3:])
+    F_r, J_r = collinearity_at(R, b, X, xr, interior_right)
+    E2 = _tangent_basis(b)
     A = np.concatenate([J_r["exterior_orientation"][..., :3], J_r["exterior_orientation"][..., 3:] @ E2], axis=-1)
     Bl, Br = J_l["object_point"], J_r["object_point"]
     return dict(
@@ -549,18 +563,20 @@ def _relative_step(system):
     return dp, dX, S
 
 
-def _relative_apply(ext, X, E2, dp, dX):
-    ext = ext.copy()
-    ext[:3] += dp[:3]
-    base = ext[3:] + E2 @ dp[3:]
-    ext[3:] = base / np.linalg.norm(base)
-    return ext, X + dX
+def _relative_apply(R, b, X, E2, dp, dX):
+    """The right attitude by R <- R(dtheta) R, the base in its tangent plane (renormalised), the points."""
+    base = b + E2 @ dp[3:]
+    return apply_rotation_increment(R, dp[:3]), base / np.linalg.norm(base), X + dX
 
 
 def _relative_gauss_newton(ext, X, xl, xr, interior_left, interior_right, ids, label, max_iterations, tol):
     """Gauss-Newton with step halving: a correction that increases the residuals is halved
-    (at most 10 times); convergence is judged on the full correction."""
-    system = _relative_normals(ext, X, xl, xr, interior_left, interior_right)
+    (at most 10 times); convergence is judged on the full correction.
+
+    Returns (exterior_right (omega, phi, kappa, base), R of the right photo, X, F_l, F_r, S, iterations).
+    """
+    R, b = rotation_opk(*ext[:3]), np.asarray(ext[3:6], dtype=float)
+    system = _relative_normals(R, b, X, xl, xr, interior_left, interior_right)
     for iteration in range(1, max_iterations + 1):
         try:
             dp, dX, _ = _relative_step(system)
@@ -572,19 +588,20 @@ def _relative_gauss_newton(ext, X, xl, xr, interior_left, interior_right, ids, l
         small = max(np.abs(dp).max(), np.abs(dX).max()) <= tol
         step = 1.0
         for _ in range(11):
-            trial_ext, trial_X = _relative_apply(ext, X, system["E2"], step * dp, step * dX)
-            trial = _relative_normals(trial_ext, trial_X, xl, xr, interior_left, interior_right)
+            trial_R, trial_b, trial_X = _relative_apply(R, b, X, system["E2"], step * dp, step * dX)
+            trial = _relative_normals(trial_R, trial_b, trial_X, xl, xr, interior_left, interior_right)
             if small or (np.isfinite(trial["cost"]) and trial["cost"] <= system["cost"] * (1.0 + 1e-9)):
                 break
             step /= 2.0
         else:
             raise OrientationError(f"{label}: Gauss-Newton diverged: no correction reduces the residuals "
                                    f"(iteration {iteration}; weak geometry, too few points or blunders?)")
-        ext, X, system = trial_ext, trial_X, trial
+        R, b, X, system = trial_R, trial_b, trial_X, trial
         if small:
             _check_relative_geometry(system, ids, label)
             _, _, S = _relative_step(system)
-            return ext, X, system["F_l"], system["F_r"], S, iteration
+            ext = np.concatenate([opk_from_matrix(R), b])
+            return ext, R, X, system["F_l"], system["F_r"], S, iteration
     raise OrientationError(f"{label}: Gauss-Newton did not converge in {max_iterations} iterations "
                            f"(last corrections {np.abs(dp).max():.3g} rad / {np.abs(dX).max():.3g} base units)")
 
@@ -646,9 +663,16 @@ def _homography_start(X, m, label):
 
 
 def _resection_gauss_newton(ext, X, xy, interior, label, max_iterations, tol):
-    """Gauss-Newton on the six exterior parameters (Jacobi-scaled normal equations, step halving)."""
-    scale = np.linalg.norm(X - ext[3:6], axis=1).mean()
-    F, J = collinearity(ext, X, xy, interior)
+    """Gauss-Newton on the attitude increment and the camera station (Jacobi-scaled, step halving).
+
+    The attitude is carried as R and corrected by R <- R(dtheta) R0 (any
+    attitude, no gimbal lock); the Jacobian is the generated
+    ``collinearity_increment``.  Returns (exterior (omega, phi, kappa, Xc,
+    Yc, Zc), F, J by (dtheta, station) (2n, 6), R).
+    """
+    R, C = rotation_opk(*ext[:3]), np.asarray(ext[3:6], dtype=float)
+    scale = np.linalg.norm(X - C, axis=1).mean()
+    F, J = collinearity_at(R, C, X, xy, interior)
     cost = np.sum(F ** 2)
     for iteration in range(1, max_iterations + 1):
         A = J["exterior_orientation"].reshape(-1, 6)
@@ -664,8 +688,8 @@ def _resection_gauss_newton(ext, X, xy, interior, label, max_iterations, tol):
         small = max(np.abs(dp[:3]).max(), np.abs(dp[3:]).max() / scale) <= tol
         step = 1.0
         for _ in range(11):
-            trial = ext + step * dp
-            F, J = collinearity(trial, X, xy, interior)
+            trial_R, trial_C = apply_rotation_increment(R, step * dp[:3]), C + step * dp[3:]
+            F, J = collinearity_at(trial_R, trial_C, X, xy, interior)
             trial_cost = np.sum(F ** 2)
             if small or (np.isfinite(trial_cost) and trial_cost <= cost * (1.0 + 1e-9)):
                 break
@@ -673,9 +697,9 @@ def _resection_gauss_newton(ext, X, xy, interior, label, max_iterations, tol):
         else:
             raise OrientationError(f"{label}: Gauss-Newton diverged: no correction reduces the residuals "
                                    f"(iteration {iteration}); give better initial values")
-        ext, cost = trial, trial_cost
+        R, C, cost = trial_R, trial_C, trial_cost
         if small:
-            return ext, F, J["exterior_orientation"].reshape(-1, 6)
+            return np.concatenate([opk_from_matrix(R), C]), F, J["exterior_orientation"].reshape(-1, 6), R
     raise OrientationError(f"{label}: Gauss-Newton did not converge in {max_iterations} iterations")
 
 
@@ -686,14 +710,18 @@ def resection(object_points, photo_coords, interior, initial=None, photo_id=None
     Start: ``initial`` if given (>= 3 points); otherwise the DLT (>= 6 points
     not coplanar) or, when the points are (nearly) coplanar (smallest to
     largest principal spread below 0.05), the plane homography (>= 4 points,
-    not collinear).  Then Gauss-Newton on Eq. (26) with the generated
-    ``J['exterior_orientation']``.
+    not collinear).  Then Gauss-Newton on Eq. (26) with the attitude as a
+    local increment R <- R(dtheta) R0 (any attitude; the generated
+    ``collinearity_increment``).
 
     ``object_points`` {id: (X, Y, Z)}, ``photo_coords`` {id: (x, y)}: the
     common ids are used.  With ``return_covariance`` returns
     ``(exterior, covariance (6, 6), sigma0)``; the covariance is
     ``sigma0^2 N^-1`` (or ``sigma^2 N^-1`` scaled by sigma0^2 when sigma is
-    given: sigma0 is then the unit-weight standard deviation).
+    given: sigma0 is then the unit-weight standard deviation), N of the
+    increment and station, propagated to omega, phi, kappa
+    (photolib.attitude.opk_jacobian: not finite for omega and kappa at
+    gimbal lock).
     """
     label = "resection" + (f" of photo {photo_id!r}" if photo_id is not None else "")
     interior = _check_interior(interior, label)
@@ -715,8 +743,8 @@ def resection(object_points, photo_coords, interior, initial=None, photo_id=None
                                    f"got {len(ids)}; give initial=")
         m = _normalized_rays(xy, interior)
         start = _homography_start(X, m, label) if planar else _dlt_start(X, m, label)
-    ext, F, A = _resection_gauss_newton(start, X, xy, interior, label, max_iterations, tol)
-    behind = ~in_front(ext, X)
+    ext, F, A, R = _resection_gauss_newton(start, X, xy, interior, label, max_iterations, tol)
+    behind = ~in_front_at(R, ext[3:], X)
     if behind.any():
         raise OrientationError(f"{label}: points behind the camera at the solution: "
                                f"{[ids[i] for i in np.flatnonzero(behind)[:5]]}")
@@ -725,5 +753,7 @@ def resection(object_points, photo_coords, interior, initial=None, photo_id=None
     redundancy = 2 * len(ids) - 6
     weight = 1.0 if sigma is None else 1.0 / sigma ** 2
     sigma0 = float(np.sqrt(weight * np.sum(F ** 2) / redundancy)) if redundancy > 0 else float("nan")
-    covariance = sigma0 ** 2 * np.linalg.inv(weight * A.T @ A)
+    T = opk_jacobian(R)[0]                     # (dtheta, station) -> (omega, phi, kappa, station)
+    with np.errstate(invalid="ignore"):
+        covariance = sigma0 ** 2 * T @ np.linalg.inv(weight * A.T @ A) @ T.T
     return ext, covariance, sigma0

@@ -71,14 +71,21 @@ def rotation_about_line(direction, alpha):
 
 
 def opk_from_matrix(R):
-    """(omega, phi, kappa) with R = R_kappa R_phi R_omega; phi in [-pi/2, pi/2]."""
+    """(omega, phi, kappa) with R = R_kappa R_phi R_omega; phi in [-pi/2, pi/2].
+
+    kappa is taken from R R_omega^T = R_kappa R_phi, whose second column is
+    (sin kappa, cos kappa, 0): elements of size one at every attitude, so
+    that rotation_opk(omega, phi, kappa) reproduces R to round-off also
+    near gimbal lock (phi -> +-pi/2, where omega and kappa alone are
+    ill-defined and R[0, 0], R[1, 0] vanish).
+    """
     R = np.asarray(R, dtype=float)
     phi = np.arctan2(R[2, 0], np.hypot(R[2, 1], R[2, 2]))
-    if np.hypot(R[2, 1], R[2, 2]) < 1e-12:
-        # gimbal lock, phi = +-pi/2: only omega +- kappa is defined; take omega = 0
-        return 0.0, float(phi), float(np.arctan2(R[0, 1], R[1, 1]))
-    omega = np.arctan2(-R[2, 1], R[2, 2])
-    kappa = np.arctan2(-R[1, 0], R[0, 0])
+    # at gimbal lock, phi = +-pi/2, only omega -+ kappa is defined: take omega = 0 (cos(phi) below
+    # 1e-15: R then differs from the product at omega = 0 by less than 1e-15)
+    omega = np.arctan2(-R[2, 1], R[2, 2]) if np.hypot(R[2, 1], R[2, 2]) >= 1e-15 else 0.0
+    c, s = np.cos(omega), np.sin(omega)
+    kappa = np.arctan2(R[0, 1] * c + R[0, 2] * s, R[1, 1] * c + R[1, 2] * s)
     return float(omega), float(phi), float(kappa)
 
 

@@ -3,6 +3,7 @@ import numpy as np
 
 from .. import conditions
 from ..catalogue import entries
+from ..rotation import rotation_opk
 
 ORDER = 0
 TITLE = "Catalogue of condition equations (Eq. 1-54)"
@@ -12,8 +13,11 @@ def _finite_difference_error(name, rng):
     """Largest |generated Jacobian - central difference| / max(1, |J|) over all blocks, one random instance."""
     s = conditions.spec(name)
     args = [rng.normal(size=size) if size > 1 else rng.normal() for _, _, size in s["blocks"]]
-    if name == "collinearity":      # object point well in front of the camera, W far from 0
+    if name in ("collinearity", "collinearity_increment"):   # object point well in front, W far from 0
         args[1] = args[0][3:] + np.array([0.0, 0.0, -10.0]) + 0.1 * args[1]
+    for k, (block, _, _) in enumerate(s["blocks"]):
+        if block == "attitude":     # R0 of the increment forms: a rotation near the identity
+            args[k] = rotation_opk(*(0.1 * rng.normal(size=3))).reshape(9)
     F, J = conditions.function(name)(*args)
     worst = 0.0
     for k, (block, role, size) in enumerate(s["blocks"]):
