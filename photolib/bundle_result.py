@@ -210,8 +210,8 @@ class BundleResult:
         lines = []
         for pid in self.gimbal_lock():
             R = self.rotations[pid]
-            lines.append(f"photo {pid!r}: phi = {np.degrees(self.photos[pid][1]):.4f} deg, within "
-                         f"{np.degrees(GIMBAL_LOCK):g} deg of +-90 (gimbal lock: omega and kappa are not "
+            lines.append(f"photo {pid!r}: phi = {np.degrees(self.photos[pid][1]):.4f} deg, near gimbal lock "
+                         f"(within {np.degrees(GIMBAL_LOCK):g} deg of +-90 deg omega and kappa are not "
                          "separately defined, only omega -+ kappa); R = "
                          + "[" + "; ".join(" ".join(f"{v:+.9f}" for v in row) for row in R) + "]")
         return lines

@@ -311,18 +311,18 @@ def test_relative_orientation_at_random_attitudes():
         rng = np.random.default_rng(1000 + seed)
         R_left = random_rotation(rng)
         if seed % 10 == 0:
-            R_left = looking([0, 1.0 if seed % 20 else -1.0, 0])       # phi_rel = 90 deg for R_right below
+            R_left = looking([0, 1.0 if seed % 20 else -1.0, 0])       # the left camera along +-Y
         C_left = rng.uniform(-3, 3, 3)
         X = C_left + np.column_stack([rng.uniform(-3, 3, (15, 2)), rng.uniform(-14, -8, 15)]) @ R_left
         base = R_left.T @ np.array([2.0, rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5)])
         C_right = C_left + base
         R_right = apply_rotation_increment(R_left, rng.uniform(-0.25, 0.25, 3))
-        if seed % 10 == 0:                                              # the right photo at gimbal lock in
-            R_right = rotation_opk(0.0, np.pi / 2, 0.4) @ R_left         # the model frame (left camera frame)
-            X = C_left + np.column_stack([rng.uniform(-3, 3, (15, 2)), rng.uniform(-14, -8, 15)]) @ R_left
-            X = X[((X - C_right) @ R_right[2]) < -1.0]
-            if len(X) < 10:
-                continue
+        if seed % 10 == 0:            # the right photo at gimbal lock in the model (left camera) frame:
+            R_relative = rotation_opk(0.0, np.pi / 2, 0.4)        # it looks along the left camera's -x
+            centre = np.array([0.0, 0.0, -10.0])                  # left camera frame
+            X = C_left + (centre + rng.uniform(-2, 2, (15, 3))) @ R_left
+            base = (centre + 10.0 * R_relative[2]) @ R_left
+            C_right, R_right = C_left + base, R_relative @ R_left
         xl, xr = photo_coordinates(R_left, C_left, X), photo_coordinates(R_right, C_right, X)
         try:
             ro = relative_orientation(dict(enumerate(xl)), dict(enumerate(xr)), INTERIOR, INTERIOR)
@@ -394,3 +394,30 @@ def test_photo_covariances_at_gimbal_lock_and_away_from_it():
         else:
             assert np.isfinite(Q[k]).all() and np.all(np.diag(Q[k])[:3] > 0)
             np.testing.assert_allclose(r.covariance(pid), Q[k], rtol=1e-9, atol=1e-30)
+
+
+def test_report_and_result_file_say_gimbal_lock_and_give_R():
+    """The adjust command's report and result file (photolib.report) on the ring at azimuth 0."""
+    from types import SimpleNamespace
+
+    from photolib.project import format_json, project_from_mission, to_bundle
+    from photolib.report import bundle_report, bundle_result_dict
+    rotations, stations, points = ring_scene(0.0)
+    rng = np.random.default_rng(4)
+    xy = np.vstack([photo_coordinates(R, C, points) for R, C in zip(rotations, stations)])
+    bar = ControlItem("distance", ("p13", "p14"), value=float(np.linalg.norm(points[12] - points[13])), sigma=1e-4)
+    mission = SimpleNamespace(
+        photo_ids=[f"S{k + 1}" for k in range(8)], photos={f"S{k + 1}": SimpleNamespace(interior=INTERIOR)
+                                                         for k in range(8)},
+        point_ids=POINT_IDS, sigma_photo=SIGMA, photo_index=np.repeat(np.arange(8), 22),
+        point_index=np.tile(np.arange(22), 8), xy=xy + rng.normal(0, SIGMA, xy.shape), control=[bar, FLOOR])
+    project = project_from_mission(mission, exterior={f"S{k + 1}": exterior(R, C + 0.01) for k, (R, C)
+                                                      in enumerate(zip(rotations, stations))},
+                                   approximate={p: X + 0.01 for p, X in zip(POINT_IDS, points)})
+    result = to_bundle(project).adjust()
+    text = bundle_report(project, result).to_text()
+    assert "gimbal lock" in text and "photo 'S1'" in text and "photo 'S5'" in text and "R = [" in text
+    photos = {p["id"]: p for p in bundle_result_dict(project, result)["photos"]}
+    assert photos["S1"]["gimbal_lock"] and "gimbal_lock" not in photos["S2"]
+    np.testing.assert_allclose(photos["S5"]["rotation_matrix"], result.rotations["S5"])
+    format_json(bundle_result_dict(project, result))           # plain JSON: no NaN from omega, kappa
