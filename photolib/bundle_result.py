@@ -171,7 +171,7 @@ class BundleResult:
             g = -J[block].reshape(1, 3) / (2 * value)               # d|a - b| = -dF / (2 |a - b|)
             grads.append(g if key in self.points else np.hstack([np.zeros((1, 3)), g]))
         g = np.hstack(grads)
-        return value, float(math.sqrt((g @ Q @ g.T)[0, 0]))
+        return value, sigma_from_variance(float((g @ Q @ g.T)[0, 0]), g, Q, f"distance {first}-{second}")
 
     def shape_radius(self, name):
         """Radius of a sphere or circle item and its a priori standard deviation.
@@ -191,7 +191,7 @@ class BundleResult:
             r = float(params[3])
             _, J = circle_radius(params, r)
             g = J["circle"].reshape(4)
-        return r, float(math.sqrt(g @ Q @ g))
+        return r, sigma_from_variance(float(g @ Q @ g), g, Q, f"radius of {name!r}")
 
     def control_residuals(self):
         """{item name: residuals (k,)} of the observed relative control and control points."""
@@ -250,6 +250,20 @@ class BundleResult:
             lines.append(f"flagged by data snooping: {len(flagged)}"
                          + ("".join(f"\n  w = {w:+.2f}  {k} {l} {c}" for k, l, c, w in flagged[:10])))
         return "\n".join(lines)
+
+
+def sigma_from_variance(variance, g, Q, what):
+    """sqrt(g Q g^t) of a propagated variance; 0 for a held quantity, whose variance is 0 +- round-off.
+
+    A value below zero by more than round-off (1e-9 of the sum of |g| |Q| |g|) means Q is
+    not a covariance matrix and is refused with a message naming ``what``.
+    """
+    g = np.abs(np.asarray(g, dtype=float)).reshape(-1)
+    scale = float(g @ np.abs(np.asarray(Q, dtype=float)) @ g)
+    if not variance >= -1e-9 * scale:
+        raise ValueError(f"{what}: propagated variance {variance:.3g} is negative beyond round-off "
+                         f"(scale {scale:.3g}): the covariance matrix is not positive semidefinite")
+    return math.sqrt(max(variance, 0.0))
 
 
 def _block_diagonal(blocks):
