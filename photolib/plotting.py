@@ -58,7 +58,7 @@ def book_figures_dir(root=".."):
     return Path(chosen) if chosen else Path(root) / "build" / "figures"
 
 
-def save_figure(fig, name, figures_dir="figures", size=FIGURE_SIZE, dpi=FIGURE_DPI):
+def save_figure(fig, name, figures_dir=None, size=FIGURE_SIZE, dpi=FIGURE_DPI):
     """Save ``fig`` as ``<figures_dir>/<name>.png`` at a fixed size and dpi.
 
     Parameters
@@ -66,8 +66,9 @@ def save_figure(fig, name, figures_dir="figures", size=FIGURE_SIZE, dpi=FIGURE_D
     fig : matplotlib.figure.Figure
     name : str
         File name without folder; ``.png`` is appended when missing.
-    figures_dir : str or Path
-        Folder, created when missing (relative to the working directory).
+    figures_dir : str or Path or None
+        Folder, created when missing (relative to the working directory); None is
+        ``book_figures_dir(".")``: build/figures, never the tracked figures/ unless asked for.
     size : (float, float)
         Width and height in inches; the saved PNG is ``size * dpi`` pixels.
     dpi : int
@@ -84,7 +85,7 @@ def save_figure(fig, name, figures_dir="figures", size=FIGURE_SIZE, dpi=FIGURE_D
     width, height = (float(v) for v in size)
     if not (width > 0 and height > 0):
         raise PlottingError(f"save_figure {name}: size {size} must be positive")
-    directory = Path(figures_dir)
+    directory = book_figures_dir(".") if figures_dir is None else Path(figures_dir)
     directory.mkdir(parents=True, exist_ok=True)
     path = directory / name
     fig.set_size_inches(width, height)

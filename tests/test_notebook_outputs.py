@@ -219,3 +219,16 @@ def test_the_tour_writes_its_figures_into_build_by_default():
     parser = argparse.ArgumentParser()
     tour.add_arguments(parser)
     assert Path(parser.parse_args([]).figures) == Path("build") / "figures"
+
+
+def test_save_figure_without_a_folder_writes_into_build(monkeypatch, tmp_path):
+    import matplotlib.pyplot as plt
+    from photolib.plotting import FIGURES_DIR_VARIABLE, save_figure
+    monkeypatch.delenv(FIGURES_DIR_VARIABLE, raising=False)
+    monkeypatch.chdir(tmp_path)
+    fig = plt.figure()
+    try:
+        assert save_figure(fig, "check") == Path("build") / "figures" / "check.png"
+    finally:
+        plt.close(fig)
+    assert (tmp_path / "build" / "figures" / "check.png").is_file() and not (tmp_path / "figures").exists()
