@@ -390,6 +390,7 @@ class Bundle:
                     raise datum_module.DatumError(f"{hold.label}: {hold.ids[0]!r} is not a photo")
                 n = photo_index[hold.ids[0]]
                 rows = tuple(datum_module.PHOTO_PARTS.index(p) for p in hold.parts)
+                self._check_angle_hold(hold, rows, n)
                 out.append(_Record("observed_exterior", (("photo", n),), self._exterior_value(n), None, rows,
                                    hold.label, kind))
             elif hold.what == "distance":
@@ -406,6 +407,16 @@ class Bundle:
             else:
                 raise datum_module.DatumError(f"unknown minimal constraint {hold!r}")
         return out
+
+    def _check_angle_hold(self, hold, rows, n):
+        """DatumError for a hold of omega or kappa without the other angles at gimbal lock (phi = +-90 deg)."""
+        angles = {r for r in rows if r < 3}
+        phi = self._exterior_value(n)[1]
+        if angles and angles != {0, 1, 2} and angles != {1} and abs(abs(phi) - np.pi / 2) < GIMBAL_LOCK_HOLD:
+            raise datum_module.DatumError(
+                f"{hold.label}: photo {hold.ids[0]!r} looks along +-X (phi = {np.degrees(phi):.6f} deg, gimbal "
+                "lock): omega and kappa are not separately defined there; hold omega, phi and kappa together "
+                "(the attitude) or other parameters")
 
     def _exterior_value(self, n):
         return list(self.photos.values())[n]["exterior"]
@@ -505,6 +516,9 @@ class Bundle:
             for item in (mission.control if control is True else control):
                 b.add_control(item)
         return b
+
+
+GIMBAL_LOCK_HOLD = 1e-6     # radians from phi = +-90 deg within which omega or kappa alone cannot be held
 
 
 # ----------------------------------------------------------------------------

@@ -12,7 +12,8 @@ import numpy as np
 
 from .generated import SPECS
 
-__all__ = ["SPECS", "INCREMENT_FORMS", "spec", "function", "instances", "evaluate", "general_line_rows"]
+__all__ = ["SPECS", "INCREMENT_FORMS", "ATTITUDE_HOLD_FORMS", "spec", "function", "instances", "evaluate",
+           "general_line_rows"]
 
 # Conditions on a photo's attitude and their form with the local rotation increment
 # R <- R(dtheta) R0 (same blocks, the first three of exterior_orientation being dtheta, plus
@@ -20,6 +21,8 @@ __all__ = ["SPECS", "INCREMENT_FORMS", "spec", "function", "instances", "evaluat
 INCREMENT_FORMS = {"collinearity": "collinearity_increment",
                    "observed_exterior": "observed_exterior_increment",
                    "exterior_orientation_similarity": "exterior_orientation_similarity_increment"}
+# An exact hold of all three angles of a photo: its attitude as a whole, regular also at gimbal lock.
+ATTITUDE_HOLD_FORMS = {"observed_exterior": "observed_exterior_attitude"}
 
 
 def spec(name):

@@ -369,13 +369,18 @@ def _attitude_form(term):
 
     A condition on a photo's full exterior orientation is evaluated in its
     increment form (conditions.INCREMENT_FORMS) at the photo's current
-    attitude, so that its Jacobian is taken with respect to dtheta.
+    attitude, so that its Jacobian is taken with respect to dtheta; an
+    exact hold of all three angles in the form of the attitude as a whole
+    (conditions.ATTITUDE_HOLD_FORMS: regular also at gimbal lock).
     """
     photo = [u for u in term.unknowns if u.kind == "photo" and u.columns[0] < 3]
     if not photo or term.name not in conditions.INCREMENT_FORMS:
         if photo:
             raise ValueError(f"term {term.name}: no increment form for a photo's attitude")
         return term.name, None
+    whole = term.rows is None or {0, 1, 2} <= set(term.rows)
+    if term.exact and whole and term.name in conditions.ATTITUDE_HOLD_FORMS:
+        return conditions.ATTITUDE_HOLD_FORMS[term.name], photo[0]
     return conditions.INCREMENT_FORMS[term.name], photo[0]
 
 

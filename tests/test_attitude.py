@@ -421,3 +421,21 @@ def test_report_and_result_file_say_gimbal_lock_and_give_R():
     assert photos["S1"]["gimbal_lock"] and "gimbal_lock" not in photos["S2"]
     np.testing.assert_allclose(photos["S5"]["rotation_matrix"], result.rotations["S5"])
     format_json(bundle_result_dict(project, result))           # plain JSON: no NaN from omega, kappa
+
+
+def test_photo_held_at_gimbal_lock():
+    """hold_photo of S1 (looking along -X: phi = 90 deg) holds its attitude as a whole; omega or kappa
+    alone cannot be held there and the error says why."""
+    rotations, stations, points = ring_scene(0.0)
+    bar = ControlItem("distance", ("p13", "p14"), value=float(np.linalg.norm(points[12] - points[13])), sigma=1e-4)
+
+    def bundle():
+        b = make_bundle(rotations, stations, points, np.random.default_rng(2), True, [bar, FLOOR], turn=0)
+        b.set_exterior("S1", exterior(rotations[0], stations[0] + 0.01))
+        return b
+    r = bundle().adjust(datum=[datum.hold_photo("S1")])
+    assert r.converged and r.surplus_constraints == 2
+    np.testing.assert_allclose(r.rotations["S1"], rotations[0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(r.photos["S1"][3:], stations[0] + 0.01, rtol=0, atol=1e-12)
+    with pytest.raises(datum.DatumError, match="photo 'S1' looks along .*gimbal lock.*hold omega, phi and kappa"):
+        bundle().adjust(datum=[datum.hold_photo("S1", ("kappa", "Xc", "Yc", "Zc"))])

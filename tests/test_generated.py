@@ -375,10 +375,19 @@ def _observed_exterior_near_gimbal_lock(a, rng, n):
     a["exterior_observed"] = np.column_stack([opk, a["exterior_orientation"][:, 3:]]) + TINY * rng.normal(size=(n, 6))
 
 
+def _absolute_control_increment_at_gimbal_lock(a, rng, n):
+    """R0 exactly at phi = pi/2 (where Eq. (1) in omega, phi, kappa is singular), increments 1e-3."""
+    opk = np.column_stack([rng.uniform(-np.pi, np.pi, n), np.full(n, np.pi / 2), rng.uniform(-np.pi, np.pi, n)])
+    a["attitude"] = np.array([rotation_opk(*e).reshape(9) for e in opk])
+    a["orientation"][:, 1:4] = TINY * rng.normal(size=(n, 3))
+
+
 DEGENERATE = {
+    "absolute_control_increment": _absolute_control_increment_at_gimbal_lock,
     "collinearity": _degenerate_collinearity,
     "collinearity_increment": _collinearity_increment_at_gimbal_lock,
     "observed_exterior_increment": _observed_exterior_near_gimbal_lock,
+    "observed_exterior_attitude": _observed_exterior_near_gimbal_lock,
     "exterior_orientation_similarity_increment": _degenerate_exterior_similarity,
     "camera_camera_distance": _degenerate_distance,
     "point_point_distance": _degenerate_distance,

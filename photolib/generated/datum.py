@@ -52,6 +52,23 @@ SPECS = {'point_coordinates': {'eq': '1',
                                  'generated': 'photolib.generated.datum.observed_exterior_increment',
                                  'note': '',
                                  'printed': ''},
+ 'observed_exterior_attitude': {'eq': '26',
+                                'name': 'observed_exterior_attitude',
+                                'kind': 'observed',
+                                'title': "a photo's attitude held as a whole (exact), free of "
+                                         'gimbal lock',
+                                'rows': 6,
+                                'rank_per_instance': 6,
+                                'blocks': [('exterior_orientation', 'exterior_orientation', 6),
+                                           ('exterior_observed', 'observation', 6),
+                                           ('attitude', 'constant', 9)],
+                                'shared': 0,
+                                'repeat': False,
+                                'min_points': 0,
+                                'count': '3 for the attitude, 1 per held station coordinate',
+                                'generated': 'photolib.generated.datum.observed_exterior_attitude',
+                                'note': '',
+                                'printed': ''},
  'point_similarity': {'eq': '1',
                       'name': 'point_similarity',
                       'kind': 'sequential',
@@ -406,6 +423,212 @@ def observed_exterior_increment(exterior_orientation, exterior_observed, attitud
     J['exterior_observed'][..., 0, 0] = t41*(t11*t12 - t40)
     J['exterior_observed'][..., 1, 1] = -1
     J['exterior_observed'][..., 2, 2] = t50*(-t34*(t27 + t28*t37) + t39*(-t16*t33 - t35))
+    J['exterior_observed'][..., 3, 3] = -1
+    J['exterior_observed'][..., 4, 4] = -1
+    J['exterior_observed'][..., 5, 5] = -1
+    return F, J
+
+
+def observed_exterior_attitude(exterior_orientation, exterior_observed, attitude):
+    """Eq. (26): a photo's attitude held as a whole (exact), free of gimbal lock.
+
+    observed_exterior_increment when omega, phi and kappa are held together: the angle rows
+    are omega, phi, kappa of R(dtheta) R0 R_o^T, R_o = R_kappa R_phi R_omega of the held
+    angles, i.e. the small rotation between the current and the held attitude.  It vanishes
+    where R = R_o and its Jacobian with respect to dtheta is regular at every attitude, also
+    at phi = +-pi/2 where the rows of omega and kappa of observed_exterior_increment become
+    dependent.  Used for exact holds (its dependence on the held angles loses rank at gimbal
+    lock, like the angles themselves).
+
+    Blocks: exterior_orientation (exterior_orientation) = (d_omega, d_phi, d_kappa, X_c,
+    Y_c, Z_c); exterior_observed (observation) = (omega_o, phi_o, kappa_o, X_co, Y_co,
+    Z_co); attitude (constant) = (r_11, r_12, r_13, r_21, r_22, r_23, r_31, r_32, r_33).
+    Independent conditions: 3 for the attitude, 1 per held station coordinate.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = atan2(-(-sin(kappa_o)*sin(omega_o)*sin(phi_o) +
+        cos(kappa_o)*cos(omega_o))*(r_12*sin(d_phi) - r_22*sin(d_omega)*cos(d_phi) +
+        r_32*cos(d_omega)*cos(d_phi)) - (sin(kappa_o)*sin(phi_o)*cos(omega_o) +
+        sin(omega_o)*cos(kappa_o))*(r_13*sin(d_phi) - r_23*sin(d_omega)*cos(d_phi) +
+        r_33*cos(d_omega)*cos(d_phi)) + (r_11*sin(d_phi) - r_21*sin(d_omega)*cos(d_phi) +
+        r_31*cos(d_omega)*cos(d_phi))*sin(kappa_o)*cos(phi_o), (r_11*sin(d_phi) -
+        r_21*sin(d_omega)*cos(d_phi) + r_31*cos(d_omega)*cos(d_phi))*sin(phi_o) -
+        (r_12*sin(d_phi) - r_22*sin(d_omega)*cos(d_phi) +
+        r_32*cos(d_omega)*cos(d_phi))*sin(omega_o)*cos(phi_o) + (r_13*sin(d_phi) -
+        r_23*sin(d_omega)*cos(d_phi) +
+        r_33*cos(d_omega)*cos(d_phi))*cos(omega_o)*cos(phi_o))
+        F[1] = asin((sin(kappa_o)*sin(omega_o) -
+        sin(phi_o)*cos(kappa_o)*cos(omega_o))*(r_13*sin(d_phi) -
+        r_23*sin(d_omega)*cos(d_phi) + r_33*cos(d_omega)*cos(d_phi)) +
+        (sin(kappa_o)*cos(omega_o) + sin(omega_o)*sin(phi_o)*cos(kappa_o))*(r_12*sin(d_phi)
+        - r_22*sin(d_omega)*cos(d_phi) + r_32*cos(d_omega)*cos(d_phi)) + (r_11*sin(d_phi) -
+        r_21*sin(d_omega)*cos(d_phi) +
+        r_31*cos(d_omega)*cos(d_phi))*cos(kappa_o)*cos(phi_o))
+        F[2] = atan2(-(sin(kappa_o)*sin(omega_o) -
+        sin(phi_o)*cos(kappa_o)*cos(omega_o))*(-r_13*sin(d_kappa)*cos(d_phi) +
+        r_23*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) + cos(d_kappa)*cos(d_omega)) +
+        r_33*(sin(d_kappa)*sin(d_phi)*cos(d_omega) + sin(d_omega)*cos(d_kappa))) -
+        (sin(kappa_o)*cos(omega_o) +
+        sin(omega_o)*sin(phi_o)*cos(kappa_o))*(-r_12*sin(d_kappa)*cos(d_phi) +
+        r_22*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) + cos(d_kappa)*cos(d_omega)) +
+        r_32*(sin(d_kappa)*sin(d_phi)*cos(d_omega) + sin(d_omega)*cos(d_kappa))) -
+        (-r_11*sin(d_kappa)*cos(d_phi) + r_21*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) +
+        cos(d_kappa)*cos(d_omega)) + r_31*(sin(d_kappa)*sin(d_phi)*cos(d_omega) +
+        sin(d_omega)*cos(d_kappa)))*cos(kappa_o)*cos(phi_o), (sin(kappa_o)*sin(omega_o) -
+        sin(phi_o)*cos(kappa_o)*cos(omega_o))*(r_13*cos(d_kappa)*cos(d_phi) +
+        r_23*(sin(d_kappa)*cos(d_omega) + sin(d_omega)*sin(d_phi)*cos(d_kappa)) +
+        r_33*(sin(d_kappa)*sin(d_omega) - sin(d_phi)*cos(d_kappa)*cos(d_omega))) +
+        (sin(kappa_o)*cos(omega_o) +
+        sin(omega_o)*sin(phi_o)*cos(kappa_o))*(r_12*cos(d_kappa)*cos(d_phi) +
+        r_22*(sin(d_kappa)*cos(d_omega) + sin(d_omega)*sin(d_phi)*cos(d_kappa)) +
+        r_32*(sin(d_kappa)*sin(d_omega) - sin(d_phi)*cos(d_kappa)*cos(d_omega))) +
+        (r_11*cos(d_kappa)*cos(d_phi) + r_21*(sin(d_kappa)*cos(d_omega) +
+        sin(d_omega)*sin(d_phi)*cos(d_kappa)) + r_31*(sin(d_kappa)*sin(d_omega) -
+        sin(d_phi)*cos(d_kappa)*cos(d_omega)))*cos(kappa_o)*cos(phi_o))
+        F[3] = X_c - X_co
+        F[4] = Y_c - Y_co
+        F[5] = Z_c - Z_co
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    exterior_orientation = np.asarray(exterior_orientation, dtype=float)
+    exterior_observed = np.asarray(exterior_observed, dtype=float)
+    attitude = np.asarray(attitude, dtype=float)
+    d_omega = exterior_orientation[..., 0]
+    d_phi = exterior_orientation[..., 1]
+    d_kappa = exterior_orientation[..., 2]
+    X_c = exterior_orientation[..., 3]
+    Y_c = exterior_orientation[..., 4]
+    Z_c = exterior_orientation[..., 5]
+    omega_o = exterior_observed[..., 0]
+    phi_o = exterior_observed[..., 1]
+    kappa_o = exterior_observed[..., 2]
+    X_co = exterior_observed[..., 3]
+    Y_co = exterior_observed[..., 4]
+    Z_co = exterior_observed[..., 5]
+    r_11 = attitude[..., 0]
+    r_12 = attitude[..., 1]
+    r_13 = attitude[..., 2]
+    r_21 = attitude[..., 3]
+    r_22 = attitude[..., 4]
+    r_23 = attitude[..., 5]
+    r_31 = attitude[..., 6]
+    r_32 = attitude[..., 7]
+    r_33 = attitude[..., 8]
+    shape = np.broadcast_shapes(exterior_orientation.shape[:-1], exterior_observed.shape[:-1], attitude.shape[:-1])
+    t0 = np.sin(kappa_o)
+    t1 = np.cos(phi_o)
+    t2 = np.sin(d_phi)
+    t3 = np.cos(d_omega)
+    t4 = np.cos(d_phi)
+    t5 = t3*t4
+    t6 = np.sin(d_omega)
+    t7 = t4*t6
+    t8 = r_11*t2 - r_21*t7 + r_31*t5
+    t9 = t1*t8
+    t10 = t0*t9
+    t11 = np.cos(kappa_o)
+    t12 = np.cos(omega_o)
+    t13 = t11*t12
+    t14 = np.sin(phi_o)
+    t15 = np.sin(omega_o)
+    t16 = t0*t15
+    t17 = -t13 + t14*t16
+    t18 = r_12*t2 - r_22*t7 + r_32*t5
+    t19 = t11*t15
+    t20 = t0*t12
+    t21 = t14*t20 + t19
+    t22 = r_13*t2 - r_23*t7 + r_33*t5
+    t23 = t21*t22
+    t24 = t10 + t17*t18 - t23
+    t25 = t1*t12
+    t26 = t1*t15
+    t27 = t14*t8 - t18*t26 + t22*t25
+    t28 = t14*t19 + t20
+    t29 = -t13*t14 + t16
+    t30 = t11*t9 + t18*t28 + t22*t29
+    t31 = np.sin(d_kappa)
+    t32 = r_11*t4
+    t33 = t31*t32
+    t34 = np.cos(d_kappa)
+    t35 = t3*t34
+    t36 = t31*t6
+    t37 = t2*t36 - t35
+    t38 = t34*t6
+    t39 = t3*t31
+    t40 = t2*t39 + t38
+    t41 = r_21*t37 - r_31*t40 + t33
+    t42 = -t41
+    t43 = t1*t11
+    t44 = r_12*t4
+    t45 = t31*t44
+    t46 = r_22*t37 - r_32*t40 + t45
+    t47 = -t46
+    t48 = r_13*t4
+    t49 = t31*t48
+    t50 = r_23*t37 - r_33*t40 + t49
+    t51 = -t50
+    t52 = t28*t47 + t29*t51 + t42*t43
+    t53 = t2*t38 + t39
+    t54 = -t2*t35 + t36
+    t55 = r_21*t53 + r_31*t54 + t32*t34
+    t56 = r_22*t53 + r_32*t54 + t34*t44
+    t57 = r_23*t53 + r_33*t54 + t34*t48
+    t58 = t28*t56 + t29*t57 + t43*t55
+    t59 = t27**2
+    t60 = -t24
+    t61 = (t59 + t60**2)**(-1.0)
+    t62 = r_21*t3 + r_31*t6
+    t63 = r_23*t3 + r_33*t6
+    t64 = r_22*t3 + r_32*t6
+    t65 = t0*t1
+    t66 = -t17
+    t67 = (t59 + (-t10 + t18*t66 + t23)**2)**(-1.0)
+    t68 = t2*t6
+    t69 = t2*t3
+    t70 = r_21*t68 - r_31*t69 + t32
+    t71 = r_23*t68 - r_33*t69 + t48
+    t72 = r_22*t68 - r_32*t69 + t44
+    t73 = 1/np.sqrt(1 - t30**2)
+    t74 = t58**2
+    t75 = (t52**2 + t74)**(-1.0)
+    t76 = t28*t46 + t29*t50 + t41*t43
+    t77 = -t37
+    t78 = r_22*t77 + r_32*t40 - t45
+    t79 = r_23*t77 + r_33*t40 - t49
+    t80 = (t74 + (t28*t78 + t29*t79 + t43*(r_21*t77 + r_31*t40 - t33))**2)**(-1.0)
+    F = np.empty(shape + (6,))
+    F[..., 0] = np.arctan2(t24, t27)
+    F[..., 1] = np.arcsin(t30)
+    F[..., 2] = np.arctan2(-t52, t58)
+    F[..., 3] = X_c - X_co
+    F[..., 4] = Y_c - Y_co
+    F[..., 5] = Z_c - Z_co
+    J = {}
+    J['exterior_orientation'] = np.zeros(shape + (6, 6))
+    J['exterior_orientation'][..., 0, 0] = t4*t61*(t24*(t14*t62 + t25*t63 - t26*t64) - t27*(t17*t64 - t21*t63 + t62*t65))
+    J['exterior_orientation'][..., 0, 1] = t67*(-t27*(t21*t71 - t65*t70 + t66*t72) + t60*(t14*t70 + t25*t71 - t26*t72))
+    J['exterior_orientation'][..., 1, 0] = -t4*t73*(t28*t64 + t29*t63 + t43*t62)
+    J['exterior_orientation'][..., 1, 1] = t73*(t28*t72 + t29*t71 + t43*t70)
+    J['exterior_orientation'][..., 2, 0] = t75*(t58*(t28*(r_22*t40 + r_32*t37) + t29*(r_23*t40 + r_33*t37) + t43*(r_21*t40 + r_31*t37)) + t76*(t28*(r_22*t54 - r_32*t53) + t29*(r_23*t54 - r_33*t53) + t43*(r_21*t54 - r_31*t53)))
+    J['exterior_orientation'][..., 2, 1] = -t30*t80*(t31*t58 + t34*t52)
+    J['exterior_orientation'][..., 2, 2] = t75*(t74 + t76**2)
+    J['exterior_orientation'][..., 3, 3] = 1
+    J['exterior_orientation'][..., 4, 4] = 1
+    J['exterior_orientation'][..., 5, 5] = 1
+    J['exterior_observed'] = np.zeros(shape + (6, 6))
+    J['exterior_observed'][..., 0, 0] = -t67*(t1*t60*(t12*t18 + t15*t22) + t27*(-t18*t21 + t22*t66))
+    J['exterior_observed'][..., 0, 1] = -t61*(t0*t59 + t24*(-t12*t14*t22 + t14*t15*t18 + t9))
+    J['exterior_observed'][..., 0, 2] = t27*t30*t61
+    J['exterior_observed'][..., 1, 0] = -t73*(t18*t29 - t22*t28)
+    J['exterior_observed'][..., 1, 1] = -t11*t27*t73
+    J['exterior_observed'][..., 1, 2] = -t24*t73
+    J['exterior_observed'][..., 2, 0] = t80*(t52*(t28*t57 - t29*t56) - t58*(t28*t79 - t29*t78))
+    J['exterior_observed'][..., 2, 1] = t11*t80*(-t52*(t14*t55 + t25*t57 - t26*t56) + t58*(t14*t42 + t25*t51 - t26*t47))
+    J['exterior_observed'][..., 2, 2] = t75*(-t58*(-t17*t47 + t21*t51 - t42*t65) + t76*(t17*t56 - t21*t57 + t55*t65))
     J['exterior_observed'][..., 3, 3] = -1
     J['exterior_observed'][..., 4, 4] = -1
     J['exterior_observed'][..., 5, 5] = -1

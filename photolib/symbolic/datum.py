@@ -102,6 +102,25 @@ def _observed_exterior_increment():
     )
 
 
+def _observed_exterior_attitude():
+    observed = exterior_observed.symbols
+    difference = attitude_matrix() * R_opk(*observed[:3]).T          # R R_o^T: the identity when R = R_o
+    F = sp.Matrix(_opk(difference) + [exterior_increment.symbols[3 + c] - observed[3 + c] for c in range(3)])
+    return Condition(
+        eq="26", name="observed_exterior_attitude", family="datum", kind="observed",
+        title="a photo's attitude held as a whole (exact), free of gimbal lock",
+        blocks=[exterior_increment, exterior_observed, attitude], expression=F,
+        count="3 for the attitude, 1 per held station coordinate", independent=lambda n: 6, min_points=0,
+        doc=("observed_exterior_increment when omega, phi and kappa are held together: the "
+             "angle rows are omega, phi, kappa of R(dtheta) R0 R_o^T, R_o = R_kappa R_phi R_omega "
+             "of the held angles, i.e. the small rotation between the current and the held "
+             "attitude.  It vanishes where R = R_o and its Jacobian with respect to dtheta is "
+             "regular at every attitude, also at phi = +-pi/2 where the rows of omega and "
+             "kappa of observed_exterior_increment become dependent.  Used for exact holds (its "
+             "dependence on the held angles loses rank at gimbal lock, like the angles themselves)."),
+    )
+
+
 def _exterior_orientation_similarity():
     M = R_opk(omega, phi, kappa) * R_opk(Omega, Phi, Kappa).T
     F = sp.Matrix(_opk(M) + list(_similar((Xc, Yc, Zc)))) - sp.Matrix(exterior_observed.symbols)
@@ -179,6 +198,7 @@ def _point_similarity():
     )
 
 
-CONDITIONS = [_point_coordinates(), _observed_exterior(), _observed_exterior_increment(), _point_similarity(),
+CONDITIONS = [_point_coordinates(), _observed_exterior(), _observed_exterior_increment(), _observed_exterior_attitude(),
+              _point_similarity(),
               _exterior_orientation_similarity(), _exterior_orientation_similarity_increment(),
               _sphere_similarity(), _circle_similarity()]
