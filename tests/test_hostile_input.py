@@ -143,7 +143,7 @@ def test_huge_integers_are_named(tmp_path, digits):
     with pytest.raises(ProjectError) as info:
         read_project(write(tmp_path, text))
     assert info.value.errors == [f"{tmp_path / 'project.json'}: photo_coordinates[0] (photo 'S1', point 'rock_1'): "
-                                 "field 'x' is not finite (inf)"]
+                                 "field 'x' is not finite (inf: infinity, or a number beyond 1e308)"]
     assert_exit_2(photolib("adjust", tmp_path / "project.json", "--quiet"), "field 'x' is not finite")
 
 
