@@ -383,7 +383,12 @@ def test_ctrl_c_is_exit_130_with_one_line(tmp_path):
     source = write(tmp_path, data)
     process = subprocess.Popen([sys.executable, "-m", "photolib", "adjust", str(source)], cwd=ROOT, env=env(),
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(1.5)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and process.poll() is None:      # wait until photolib imports numpy
+        if "numpy" in Path(f"/proc/{process.pid}/maps").read_text(errors="replace"):
+            break
+        time.sleep(0.05)
+    time.sleep(0.2)
     process.send_signal(signal.SIGINT)
     out, err = process.communicate(timeout=60)
     assert process.returncode == 130, err
