@@ -435,3 +435,20 @@ def test_the_report_counts_the_holds_that_fix_the_datum(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "of which 4 fix the datum" in " ".join(done.stdout.split())
     assert json.loads((tmp_path / "r.json").read_text())["statistics"]["datum_rows"] == 4
+
+
+def test_an_unexpected_validation_failure_is_exit_2_without_a_traceback(tmp_path):
+    """Whatever the validation might raise, the command says so in one line (the class cannot crash)."""
+    script = textwrap.dedent(f"""
+        import sys
+        import photolib.project_validate as validation
+        def broken(*args, **kwargs):
+            raise TypeError("unhashable type: 'list'")
+        validation._units = broken
+        from photolib.cli import main
+        sys.exit(main(["adjust", {str(write(tmp_path, documented("photolib-project")))!r}, "--quiet"]))
+    """)
+    done = subprocess.run([sys.executable, "-c", script], cwd=ROOT, env=env(), capture_output=True, text=True,
+                          timeout=60)
+    assert_exit_2(done, "could not be validated (TypeError: unhashable type: 'list')")
+    assert len(done.stderr.splitlines()) == 1

@@ -91,6 +91,28 @@ def _is_photolib_error(exc):
     return type(exc).__module__.startswith("photolib")
 
 
+def read_input(reader, source, show_traceback=False):
+    """(the validated file, None) or (None, exit code 2) after printing why it cannot be used.
+
+    Validation reports every problem as a ProjectError; anything else it
+    raises (a bug, or memory) is still a clean message and exit code 2.
+    """
+    from ..cli import say
+    from ..project import ProjectError
+    try:
+        return reader(source), None
+    except ProjectError as exc:
+        say(str(exc))
+    except (RecursionError, MemoryError) as exc:
+        say(f"{source}: the file is too large or too deeply nested to validate ({type(exc).__name__})")
+    except Exception as exc:
+        if show_traceback:
+            traceback.print_exc()
+        say(f"{source}: the file could not be validated ({type(exc).__name__}: {exc}); this is a bug in "
+            "photolib's validation, please report it (run with --traceback)")
+    return None, 2
+
+
 def plan(args, source):
     """The checked outputs of ``args`` (photolib.output_files.plan_outputs); OutputError when unusable."""
     from ..output_files import plan_outputs
@@ -168,19 +190,16 @@ def needs_approximations(project):
 
 def run(args):
     from ..output_files import OutputError
-    from ..project import ProjectError, bundle_datum, read_project, to_bundle
+    from ..project import bundle_datum, read_project, to_bundle
     from ..report import bundle_figures, bundle_report, bundle_result_dict
-    from ..cli import say
     source = args.project
     try:
         outputs = plan(args, source)
     except OutputError as exc:
         return usage_error(exc)
-    try:
-        project = read_project(source)
-    except ProjectError as exc:
-        say(str(exc))
-        return 2
+    project, code = read_input(read_project, source, args.traceback)
+    if project is None:
+        return code
     note(args.quiet, f"adjusting {source}: {len(project.photos)} photos, {len(project.points)} points, "
                      f"{len(project.photo_coordinates)} photo coordinates, {len(project.control)} control items")
     options = project.options

@@ -9,7 +9,7 @@ all of them or none.  A failure of the computation exits with code 1.
 import time
 from types import SimpleNamespace
 
-from .adjust import add_output_arguments, collect_outputs, fail, finish, note, plan, usage_error
+from .adjust import add_output_arguments, collect_outputs, fail, finish, note, plan, read_input, usage_error
 
 HELP = "absolute orientation of a model file from relative control; report, --out JSON, --figures"
 
@@ -33,20 +33,17 @@ def orient(model):
 
 
 def run(args):
-    from ..cli import say
     from ..output_files import OutputError
-    from ..project import ProjectError, read_model
+    from ..project import read_model
     from ..report import orientation_figures, orientation_report, orientation_result_dict
     source = args.model
     try:
         outputs = plan(args, source)
     except OutputError as exc:
         return usage_error(exc)
-    try:
-        model = read_model(source)
-    except ProjectError as exc:
-        say(str(exc))
-        return 2
+    model, code = read_input(read_model, source, args.traceback)
+    if model is None:
+        return code
     note(args.quiet, f"orienting {source}: {len(model.model_points)} model points, {len(model.control)} control items")
     start = time.perf_counter()
     try:
