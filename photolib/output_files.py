@@ -228,6 +228,8 @@ def write_planned(plan, contents, figures=None):
         writing.commit()
         writing.forget_backups()
     except BaseException:
+        if previous is None:
+            previous = _signals_blocked()            # a second Ctrl-C cannot stop the cleanup half way
         writing.undo()
         raise
     finally:
