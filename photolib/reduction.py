@@ -17,6 +17,14 @@ so the cost grows linearly with the number of points.
 :class:`DenseSolution` solves the whole bordered system at once (a
 reference for tiny problems and tests).  Both give blocks of the inverse,
 the cofactor matrix Q_xx, through ``cofactor(r, c)``.
+
+Whether a block is singular, and why, is decided on a unit-free form of it
+(:func:`_bordered_scale`: Jacobi scaling of N, constraint rows of unit
+norm), the same for any length unit, any size of the network and any
+uniform change of the sigmas; the solves use the same scaling.  A singular
+group block is either dependent constraint rows -- a conflict, reported
+with the items whose rows are dependent -- or undetermined points
+(:func:`_dependent_rows`).
 """
 from dataclasses import dataclass
 
@@ -28,7 +36,7 @@ from .terms import matvec as _mv
 
 __all__ = ["CONDITION_LIMIT", "ReducedSolution", "DenseSolution", "solve_reduced", "solve_dense"]
 
-CONDITION_LIMIT = 1e12          # equilibrated condition number treated as singular
+CONDITION_LIMIT = 1e12          # condition number of the unit-free D M D (_bordered_scale) treated as singular
 
 
 class _ReducedSink:

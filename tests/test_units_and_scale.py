@@ -83,6 +83,13 @@ def test_a_scaled_network_gives_the_same_s0_and_scaled_coordinates(factor):
     assert result.iteration.solution.condition == pytest.approx(reference().iteration.solution.condition, rel=0.1)
 
 
+@pytest.mark.parametrize("factor", [1e-2, 1e2])
+def test_the_dense_reference_solver_is_unit_free_too(factor):
+    project = pj.validate_project(scaled(EXAMPLE, factor), source="test")
+    result = pj.to_bundle(project).adjust(tolerance=1e-8, dense=True, statistics=False)
+    assert_same_network(result, factor)
+
+
 @pytest.mark.parametrize("unit", ["mm", "cm", "km", "um", "ft", "in"])
 def test_a_network_relabelled_in_other_units_is_the_same_network(unit):
     data = copy.deepcopy(EXAMPLE)
