@@ -297,7 +297,7 @@ class _Problem:
 
     def solve(self, x0, **kwargs):
         return gauss_helmert(self.terms, x0, self.obs, names=self.names, context=self.context,
-                             rows=self.rows, **kwargs)
+                             rows=self.rows, rotation=(1, 2, 3), **kwargs)
 
     def object_coordinates(self, x, v):
         """Eq. (1) of the adjusted model coordinates: (object points, camera stations)."""
@@ -558,6 +558,11 @@ def absolute_orientation(model, items, sigma=None, up=None):
         raise AdjustmentError(f"{problem.context}: the adjustment ended at a negative scale (a reflection); "
                               "check the control for blunders")
     _check_vertical_plane_pairs(items, lookup, x)
+    if abs(abs(x[2]) - math.pi / 2) < 1e-3:
+        R = rotation_opk(*x[1:4])
+        notes.append("phi = +-90 degrees: omega and kappa are not separately defined there (only omega -+ kappa); "
+                     "the solution was stepped as R <- R(dtheta) R0 and is given as R = "
+                     + np.array2string(R, precision=9, separator=", ").replace("\n", ""))
     a_priori = sigma is not None
     factor = 1.0 if a_priori else (adj.sigma0 if adj.redundancy > 0 else float("nan"))
     free = _undetermined(problem, adj, held, statistical)

@@ -29,7 +29,8 @@ import numpy as np
 
 from . import conditions
 from .control import ControlError
-from .generated.sequential import absolute_control
+from .generated.sequential import absolute_control, absolute_control_increment
+from .rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
 
 __all__ = ["AdjustmentError", "NotDeterminedError", "Observations", "Chain", "Term", "assemble",
            "independent_rows", "condition_blocks", "block_eigh", "Adjustment", "gauss_helmert"]
@@ -123,13 +124,38 @@ class Chain:
     def orientation(self, x):
         return np.array([x[c] if kind == "x" else c for kind, c in self.sources])
 
-    def apply(self, x, model, n_params):
-        F, J = absolute_control(self.orientation(x), model, np.zeros(3))
+    def local(self, rotation):
+        """True when the chain's omega, phi, kappa are the parameter columns ``rotation`` (stepped locally)."""
+        return rotation is not None and self.sources[1:4] == [("x", c) for c in rotation]
+
+    def apply(self, x, model, n_params, rotation=None):
+        """(X, dX/dx, dX/dmodel); with ``rotation`` (see :meth:`local`) the rotation columns of dX/dx are
+        with respect to the local increment dtheta of R(dtheta) R0 at dtheta = 0 (any attitude)."""
+        orientation = self.orientation(x)
+        if self.local(rotation):
+            at, R0 = _at_increment(orientation)
+            F, J = absolute_control_increment(at, model, np.zeros(3), R0)
+        else:
+            F, J = absolute_control(orientation, model, np.zeros(3))
         dX_dx = np.zeros(F.shape + (n_params,))
         for k, (kind, c) in enumerate(self.sources):
             if kind == "x":
                 dX_dx[..., c] += J["orientation"][..., k]
         return F, dX_dx, J["model_point"]
+
+
+def _at_increment(orientation):
+    """(orientation with dtheta = 0, R0 row by row) of Eq. (1) in increment form."""
+    R0 = rotation_opk(*orientation[1:4])
+    at = np.array(orientation, dtype=float)
+    at[1:4] = 0.0
+    return at, R0.reshape(9)
+
+
+def _absolute_control_increment(orientation, model_point, control_point):
+    """absolute_control_increment called with absolute_control's arguments (dtheta = 0 about R0)."""
+    at, R0 = _at_increment(orientation)
+    return absolute_control_increment(at, model_point, control_point, R0)
 
 
 class Term:
@@ -146,11 +172,13 @@ class Term:
         self.name, self.item, self.blocks, self.rows, self.chain = name, item, blocks, rows, chain
         self.spec = conditions.spec(name)
 
-    def evaluate(self, x, l, transformed=None):
+    def evaluate(self, x, l, transformed=None, rotation=None):
         """(F (N, r), dF/dx (N, r, u), dF/dl (N, r, K), l indices (N, K)).
 
         ``transformed`` maps a point block to its Eq. (1) values and
         Jacobians computed beforehand (:func:`assemble` does all terms at once).
+        ``rotation``: parameter columns of omega, phi, kappa whose Jacobians are
+        taken with respect to the local increment (Eq. (1) terms and chains).
         """
         u, args, chained = len(x), [], {}
         transformed = transformed or {}
@@ -159,7 +187,7 @@ class Term:
             if kind == "points":
                 model = l[src]
                 if self.chain is not None:
-                    X, dX_dx, dX_dm = transformed.get(bname) or self.chain.apply(x, model, u)
+                    X, dX_dx, dX_dm = transformed.get(bname) or self.chain.apply(x, model, u, rotation)
                     chained[bname] = (dX_dx, dX_dm)
                     model = X
                 args.append(model)
@@ -168,8 +196,10 @@ class Term:
                 args.append(vals if size > 1 else vals[0])
             else:
                 args.append(np.asarray(src, dtype=float))
+        local = (self.name == "absolute_control" and rotation is not None
+                 and self.blocks["orientation"][1][1:4] == [("x", c) for c in rotation])
         with np.errstate(all="ignore"):       # degenerate geometry gives non-finite values, checked by the caller
-            F, J = conditions.evaluate(self.name, *args)
+            F, J = _absolute_control_increment(*args) if local else conditions.evaluate(self.name, *args)
         if F.ndim == 1:
             F, J = F[None], {k: v[None] for k, v in J.items()}
         if self.rows is not None:
@@ -199,16 +229,18 @@ class Term:
         return F, dF_dx, np.concatenate(dF_dl, axis=2), np.concatenate(index, axis=1).astype(int)
 
 
-def assemble(terms, x, l, rows=None):
+def assemble(terms, x, l, rows=None, rotation=None):
     """Misclosures F (m,), A = dF/dl (m, n), B = dF/dx (m, u) and the item of each row.
 
-    ``rows`` (bool mask over all rows) keeps a subset of the conditions.
+    ``rows`` (bool mask over all rows) keeps a subset of the conditions;
+    ``rotation`` the columns of omega, phi, kappa differentiated as a local
+    increment (see :meth:`Chain.apply`).
     """
     Fs, Bs, rows_A, cols_A, vals_A, items = [], [], [], [], [], []
     m = 0
-    transformed = _transform_all(terms, x, l)
+    transformed = _transform_all(terms, x, l, rotation)
     for t, term in enumerate(terms):
-        F, Jx, Jl, idx = term.evaluate(x, l, transformed.get(t))
+        F, Jx, Jl, idx = term.evaluate(x, l, transformed.get(t), rotation)
         N, r = F.shape
         Fs.append(F.reshape(-1))
         Bs.append(Jx.reshape(N * r, len(x)))
@@ -229,7 +261,7 @@ def assemble(terms, x, l, rows=None):
     return F, A, B, items
 
 
-def _transform_all(terms, x, l):
+def _transform_all(terms, x, l, rotation=None):
     """Eq. (1) of every chained point block of all terms in one generated call per chain.
 
     Returns {term index: {block name: (X, dX/dx, dX/dmodel)}}: the generated
@@ -247,7 +279,7 @@ def _transform_all(terms, x, l):
     for members in groups.values():
         chain = terms[members[0][0]].chain
         flat = np.concatenate([src.reshape(-1, 3) for _, _, src in members])
-        X, dX_dx, dX_dm = chain.apply(x, l[flat], len(x))
+        X, dX_dx, dX_dm = chain.apply(x, l[flat], len(x), rotation)
         start = 0
         for t, bname, src in members:
             shape, n = src.shape[:-1], int(np.prod(src.shape[:-1]))
@@ -276,6 +308,35 @@ def independent_rows(A, variances, tol=1e-9):
             basis.append(rest / np.linalg.norm(rest))
             keep[r] = True
     return keep
+
+
+def _step(x, cols, dx, local):
+    """x + dx; with ``local`` the rotation columns as R <- R(dtheta) R0, omega, phi, kappa read from R."""
+    x = x.copy()
+    if local is None:
+        x[cols] += dx
+        return x
+    step = np.zeros(len(x))
+    step[cols] = dx
+    rot = list(local)
+    R = apply_rotation_increment(rotation_opk(*x[rot]), step[rot])
+    x[cols] += dx
+    new = np.array(opk_from_matrix(R))
+    x[rot] = x[rot] - step[rot] + np.remainder(new - (x[rot] - step[rot]) + math.pi, 2 * math.pi) - math.pi
+    return x
+
+
+def _euler_covariance(terms, x, l, q, rows, cols, names, context, fallback):
+    """(N, Qxx, cond) of the estimates in omega, phi, kappa at the solution; ``fallback`` where singular."""
+    F, A, B, items = assemble(terms, x, l, rows)
+    Mi = _weight_of_conditions((A * q) @ A.T, items, context)
+    Bs = B[:, cols]
+    N = Bs.T @ Mi @ Bs
+    try:
+        _, Qxx, cond = _solve_normal(N, np.zeros(len(cols)), 0, [names[c] for c in cols], context)
+    except NotDeterminedError:
+        return fallback
+    return N, Qxx, cond
 
 
 @dataclass
@@ -385,7 +446,7 @@ def _solve_normal(N, g, nullity, names, context):
 
 
 def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, context="adjustment",
-                  max_iterations=60, tolerance=1e-12, rows=None):
+                  max_iterations=60, tolerance=1e-12, rows=None, rotation=None):
     """Iterated Gauss-Helmert adjustment of the conditions F(x, l) = 0.
 
     At each iteration, with A = dF/dl and B = dF/dx at the current
@@ -400,7 +461,12 @@ def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, co
     solves a known rank defect by the minimum-norm step (used only to
     measure the fit of undetermined problems).  ``rows`` (bool mask over
     the assembled conditions) keeps some conditions only, e.g. to drop ones
-    that repeat others.
+    that repeat others.  ``rotation`` (three columns: omega, phi, kappa of
+    Eq. (1)) steps the rotation as a local increment, R <- R(dtheta) R0,
+    whose Jacobian has full rank at every attitude (also at phi = +-90
+    degrees), when all three are estimated and nullity is 0; the
+    covariance is then that of (omega, phi, kappa) at the solution, or of
+    dtheta where omega, phi, kappa are singular (phi = +-90 degrees).
 
     Raises AdjustmentError (no observational error, dependent conditions,
     no convergence) or NotDeterminedError (singular normal equations), with
@@ -414,8 +480,11 @@ def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, co
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(l))):
         raise AdjustmentError(f"{context}: non-finite initial values or observations")
     cols = np.flatnonzero(solve)
+    local = None
+    if rotation is not None and nullity == 0 and solve[list(rotation)].all():
+        local = tuple(int(c) for c in rotation)
     for iteration in range(1, max_iterations + 1):
-        F, A, B, items = assemble(terms, x, l + v, rows)
+        F, A, B, items = assemble(terms, x, l + v, rows, local)
         if not (np.all(np.isfinite(F)) and np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
             raise AdjustmentError(f"{context}: the conditions cannot be evaluated (degenerate geometry)")
         w = F - A @ v
@@ -425,7 +494,7 @@ def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, co
         dx, Qxx, cond = _solve_normal(N, -Bs.T @ Mi @ w, nullity, [names[c] for c in cols], context)
         k = -Mi @ (Bs @ dx + w)
         v_new = q * (A.T @ k)
-        x[cols] += dx
+        x = _step(x, cols, dx, local)
         change = np.max(np.abs(dx) / (1.0 + np.abs(x[cols])), initial=0.0)
         dv = np.max(np.abs(v_new - v), initial=0.0) / (1.0 + np.max(np.abs(l), initial=0.0))
         v = v_new
@@ -434,6 +503,8 @@ def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, co
     else:
         raise AdjustmentError(f"{context}: the iterations did not converge in {max_iterations} steps "
                               f"(last step {change:.1e}); check the control for blunders")
+    if local is not None:                  # the covariance of omega, phi, kappa where they are regular
+        N, Qxx, cond = _euler_covariance(terms, x, l + v, q, rows, cols, names, context, (N, Qxx, cond))
     F = assemble(terms, x, l + v, rows)[0]
     m = len(F)
     redundancy = m - (len(cols) - nullity)

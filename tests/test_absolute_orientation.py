@@ -218,3 +218,64 @@ def test_high_noise_weak_directions_are_handled_honestly():
     m = case_scene("base_and_angle_along_Y_apex_origin", seed=24, noise_sigma=0.01)
     r = ao.absolute_orientation(m, m.items)
     assert r.determined == list(P7) and not r.held
+
+
+# --------------------------------------------------------------------------- any attitude
+
+ATTITUDE_CASES = ("three_full_control_points", "base_and_angle_along_Y_apex_origin")    # all seven determined
+
+
+def _attitudes(n=100, seed=5):
+    """n seeded uniformly random rotations (unit quaternions) and four exactly at phi = +-90 degrees."""
+    from photolib.rotation import opk_from_matrix
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        w, x, y, z = (q := rng.normal(size=4)) / np.linalg.norm(q)
+        R = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+        out.append(opk_from_matrix(R))
+    return out + [(0.0, np.pi / 2, 0.4), (0.7, np.pi / 2, -2.0), (0.0, -np.pi / 2, 1.1), (-0.3, -np.pi / 2, 3.0)]
+
+
+@pytest.fixture(scope="module")
+def attitude_runs():
+    """(case, true parameters, result or the error) for >= 100 attitudes, the cases in turn."""
+    from photolib.rotation import rotation_opk
+    from photolib.simulate import stereo_model
+    bases = {c: case_scene(c, seed=2) for c in ATTITUDE_CASES}
+    runs = []
+    for n, (omega, phi, kappa) in enumerate(_attitudes()):
+        base = bases[ATTITUDE_CASES[n % len(ATTITUDE_CASES)]]
+        p = {"s": 0.5 + 0.01 * n, "omega": omega, "phi": phi, "kappa": kappa, "Cx": 1.0, "Cy": -2.0, "Cz": 0.5}
+        m = stereo_model(2, scene=base.scene, items=base.items, parameters=p)
+        up = rotation_opk(omega, phi, kappa).T @ [0.0, 0.0, 1.0]        # the model's up side
+        try:
+            runs.append((base.case, p, ao.absolute_orientation(m, m.items, up=up)))
+        except ValueError as error:
+            runs.append((base.case, p, error))
+    return runs
+
+
+def test_any_attitude_is_recovered_including_phi_90(attitude_runs):
+    from photolib.rotation import rotation_opk
+    failed = []
+    for case, p, r in attitude_runs:
+        if isinstance(r, Exception):
+            failed.append((case, p["phi"], str(r)[:80]))
+            continue
+        R = rotation_opk(p["omega"], p["phi"], p["kappa"])
+        C = np.array([p["Cx"], p["Cy"], p["Cz"]])
+        if not (np.abs(r.rotation - R).max() < 1e-9 and abs(r.scale / p["s"] - 1) < 1e-9
+                and np.abs(r.translation - C).max() < 1e-8 and r.determined == list(P7)):
+            failed.append((case, p["phi"], r.summary()[:80]))
+    assert len(attitude_runs) >= 100 and not failed, failed[:3]
+
+
+def test_at_phi_90_the_result_says_so_and_gives_R(attitude_runs):
+    locked = [r for _, p, r in attitude_runs if abs(abs(p["phi"]) - np.pi / 2) < 1e-12]
+    assert len(locked) == 4
+    for r in locked:
+        assert any("phi = +-90" in note for note in r.notes)
+        assert "R =" in r.summary()

@@ -20,6 +20,24 @@ SPECS = {'absolute_control': {'eq': '1',
                       'generated': 'photolib.generated.sequential.absolute_control',
                       'note': '',
                       'printed': ''},
+ 'absolute_control_increment': {'eq': '1',
+                                'name': 'absolute_control_increment',
+                                'kind': 'sequential',
+                                'title': 'Eq. (1) with the rotation as a local increment R = '
+                                         'R(dtheta) R0 (any attitude)',
+                                'rows': 3,
+                                'rank_per_instance': 3,
+                                'blocks': [('orientation', 'orientation', 7),
+                                           ('model_point', 'model_point', 3),
+                                           ('control_point', 'observation', 3),
+                                           ('attitude', 'constant', 9)],
+                                'shared': 1,
+                                'repeat': False,
+                                'min_points': 1,
+                                'count': '3 per full control point, 1 per known coordinate',
+                                'generated': 'photolib.generated.sequential.absolute_control_increment',
+                                'note': '',
+                                'printed': ''},
  'scale_from_distance': {'eq': '2-4',
                          'name': 'scale_from_distance',
                          'kind': 'sequential',
@@ -313,6 +331,155 @@ def absolute_control(orientation, model_point, control_point):
     J['model_point'][..., 2, 0] = s*t7
     J['model_point'][..., 2, 1] = -t29*t8
     J['model_point'][..., 2, 2] = t29*t5
+    J['control_point'] = np.zeros(shape + (3, 3))
+    J['control_point'][..., 0, 0] = -1
+    J['control_point'][..., 1, 1] = -1
+    J['control_point'][..., 2, 2] = -1
+    return F, J
+
+
+def absolute_control_increment(orientation, model_point, control_point, attitude):
+    """Eq. (1): Eq. (1) with the rotation as a local increment R = R(dtheta) R0 (any attitude).
+
+    Eq. (1): F = s R(dtheta) R0 x + C - X, R0 = [r_11 .. r_33] the current rotation (row by
+    row), dtheta = (d_omega, d_phi, d_kappa) its local increment, linearized at dtheta = 0.
+    The Jacobian with respect to dtheta has full rank at every attitude, where the one of
+    absolute_control with respect to (omega, phi, kappa) loses rank at phi = +-90 degrees;
+    the adjustment steps R <- R(dtheta) R0 and reports omega, phi, kappa.
+
+    Blocks: orientation (orientation) = (s, d_omega, d_phi, d_kappa, C_x, C_y, C_z);
+    model_point (model_point) = (X_m, Y_m, Z_m); control_point (observation) = (X, Y, Z);
+    attitude (constant) = (r_11, r_12, r_13, r_21, r_22, r_23, r_31, r_32, r_33).
+    Independent conditions: 3 per full control point, 1 per known coordinate.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = C_x - X + X_m*s*(r_11*cos(d_kappa)*cos(d_phi) +
+        r_21*(sin(d_kappa)*cos(d_omega) + sin(d_omega)*sin(d_phi)*cos(d_kappa)) +
+        r_31*(sin(d_kappa)*sin(d_omega) - sin(d_phi)*cos(d_kappa)*cos(d_omega))) +
+        Y_m*s*(r_12*cos(d_kappa)*cos(d_phi) + r_22*(sin(d_kappa)*cos(d_omega) +
+        sin(d_omega)*sin(d_phi)*cos(d_kappa)) + r_32*(sin(d_kappa)*sin(d_omega) -
+        sin(d_phi)*cos(d_kappa)*cos(d_omega))) + Z_m*s*(r_13*cos(d_kappa)*cos(d_phi) +
+        r_23*(sin(d_kappa)*cos(d_omega) + sin(d_omega)*sin(d_phi)*cos(d_kappa)) +
+        r_33*(sin(d_kappa)*sin(d_omega) - sin(d_phi)*cos(d_kappa)*cos(d_omega)))
+        F[1] = C_y + X_m*s*(-r_11*sin(d_kappa)*cos(d_phi) +
+        r_21*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) + cos(d_kappa)*cos(d_omega)) +
+        r_31*(sin(d_kappa)*sin(d_phi)*cos(d_omega) + sin(d_omega)*cos(d_kappa))) - Y +
+        Y_m*s*(-r_12*sin(d_kappa)*cos(d_phi) + r_22*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) +
+        cos(d_kappa)*cos(d_omega)) + r_32*(sin(d_kappa)*sin(d_phi)*cos(d_omega) +
+        sin(d_omega)*cos(d_kappa))) + Z_m*s*(-r_13*sin(d_kappa)*cos(d_phi) +
+        r_23*(-sin(d_kappa)*sin(d_omega)*sin(d_phi) + cos(d_kappa)*cos(d_omega)) +
+        r_33*(sin(d_kappa)*sin(d_phi)*cos(d_omega) + sin(d_omega)*cos(d_kappa)))
+        F[2] = C_z + X_m*s*(r_11*sin(d_phi) - r_21*sin(d_omega)*cos(d_phi) +
+        r_31*cos(d_omega)*cos(d_phi)) + Y_m*s*(r_12*sin(d_phi) -
+        r_22*sin(d_omega)*cos(d_phi) + r_32*cos(d_omega)*cos(d_phi)) - Z +
+        Z_m*s*(r_13*sin(d_phi) - r_23*sin(d_omega)*cos(d_phi) +
+        r_33*cos(d_omega)*cos(d_phi))
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    orientation = np.asarray(orientation, dtype=float)
+    model_point = np.asarray(model_point, dtype=float)
+    control_point = np.asarray(control_point, dtype=float)
+    attitude = np.asarray(attitude, dtype=float)
+    s = orientation[..., 0]
+    d_omega = orientation[..., 1]
+    d_phi = orientation[..., 2]
+    d_kappa = orientation[..., 3]
+    C_x = orientation[..., 4]
+    C_y = orientation[..., 5]
+    C_z = orientation[..., 6]
+    X_m = model_point[..., 0]
+    Y_m = model_point[..., 1]
+    Z_m = model_point[..., 2]
+    X = control_point[..., 0]
+    Y = control_point[..., 1]
+    Z = control_point[..., 2]
+    r_11 = attitude[..., 0]
+    r_12 = attitude[..., 1]
+    r_13 = attitude[..., 2]
+    r_21 = attitude[..., 3]
+    r_22 = attitude[..., 4]
+    r_23 = attitude[..., 5]
+    r_31 = attitude[..., 6]
+    r_32 = attitude[..., 7]
+    r_33 = attitude[..., 8]
+    shape = np.broadcast_shapes(orientation.shape[:-1], model_point.shape[:-1], control_point.shape[:-1], attitude.shape[:-1])
+    t0 = np.cos(d_kappa)
+    t1 = np.cos(d_phi)
+    t2 = r_11*t1
+    t3 = np.sin(d_kappa)
+    t4 = np.cos(d_omega)
+    t5 = t3*t4
+    t6 = np.sin(d_phi)
+    t7 = np.sin(d_omega)
+    t8 = t0*t7
+    t9 = t5 + t6*t8
+    t10 = t3*t7
+    t11 = t0*t4
+    t12 = t10 - t11*t6
+    t13 = r_21*t9 + r_31*t12 + t0*t2
+    t14 = X_m*t13
+    t15 = r_12*t1
+    t16 = r_22*t9 + r_32*t12 + t0*t15
+    t17 = Y_m*t16
+    t18 = r_13*t1
+    t19 = r_23*t9 + r_33*t12 + t0*t18
+    t20 = Z_m*t19
+    t21 = t10*t6 - t11
+    t22 = t5*t6 + t8
+    t23 = r_21*t21 - r_31*t22 + t2*t3
+    t24 = X_m*t23
+    t25 = r_22*t21 - r_32*t22 + t15*t3
+    t26 = Y_m*t25
+    t27 = r_23*t21 - r_33*t22 + t18*t3
+    t28 = Z_m*t27
+    t29 = t1*t4
+    t30 = t1*t7
+    t31 = r_11*t6 - r_21*t30 + r_31*t29
+    t32 = X_m*t31
+    t33 = r_12*t6 - r_22*t30 + r_32*t29
+    t34 = Y_m*t33
+    t35 = r_13*t6 - r_23*t30 + r_33*t29
+    t36 = Z_m*t35
+    t37 = t14 + t17 + t20
+    t38 = t32 + t34 + t36
+    t39 = s*t38
+    t40 = t24 + t26 + t28
+    t41 = t6*t7
+    t42 = t4*t6
+    F = np.empty(shape + (3,))
+    F[..., 0] = C_x - X + s*t14 + s*t17 + s*t20
+    F[..., 1] = C_y - Y - s*t24 - s*t26 - s*t28
+    F[..., 2] = C_z - Z + s*t32 + s*t34 + s*t36
+    J = {}
+    J['orientation'] = np.zeros(shape + (3, 7))
+    J['orientation'][..., 0, 0] = t37
+    J['orientation'][..., 0, 1] = -s*(X_m*(r_21*t12 - r_31*t9) + Y_m*(r_22*t12 - r_32*t9) + Z_m*(r_23*t12 - r_33*t9))
+    J['orientation'][..., 0, 2] = -t0*t39
+    J['orientation'][..., 0, 3] = -s*t40
+    J['orientation'][..., 0, 4] = 1
+    J['orientation'][..., 1, 0] = -t40
+    J['orientation'][..., 1, 1] = -s*(X_m*(r_21*t22 + r_31*t21) + Y_m*(r_22*t22 + r_32*t21) + Z_m*(r_23*t22 + r_33*t21))
+    J['orientation'][..., 1, 2] = t3*t39
+    J['orientation'][..., 1, 3] = -s*t37
+    J['orientation'][..., 1, 5] = 1
+    J['orientation'][..., 2, 0] = t38
+    J['orientation'][..., 2, 1] = -s*t1*(X_m*(r_21*t4 + r_31*t7) + Y_m*(r_22*t4 + r_32*t7) + Z_m*(r_23*t4 + r_33*t7))
+    J['orientation'][..., 2, 2] = s*(X_m*(r_21*t41 - r_31*t42 + t2) + Y_m*(r_22*t41 - r_32*t42 + t15) + Z_m*(r_23*t41 - r_33*t42 + t18))
+    J['orientation'][..., 2, 6] = 1
+    J['model_point'] = np.zeros(shape + (3, 3))
+    J['model_point'][..., 0, 0] = s*t13
+    J['model_point'][..., 0, 1] = s*t16
+    J['model_point'][..., 0, 2] = s*t19
+    J['model_point'][..., 1, 0] = -s*t23
+    J['model_point'][..., 1, 1] = -s*t25
+    J['model_point'][..., 1, 2] = -s*t27
+    J['model_point'][..., 2, 0] = s*t31
+    J['model_point'][..., 2, 1] = s*t33
+    J['model_point'][..., 2, 2] = s*t35
     J['control_point'] = np.zeros(shape + (3, 3))
     J['control_point'][..., 0, 0] = -1
     J['control_point'][..., 1, 1] = -1

@@ -6,8 +6,9 @@ that each case of the paper solves for.
 """
 import sympy as sp
 
+from .collinearity import attitude
 from .core import Block, Condition, point
-from .rotation import R_kappa, R_line, R_omega, R_opk, R_phi
+from .rotation import R_increment, R_kappa, R_line, R_omega, R_opk, R_phi
 
 s, omega, phi, kappa = sp.symbols("s omega phi kappa", real=True)
 Cx, Cy, Cz = sp.symbols("C_x C_y C_z", real=True)
@@ -34,6 +35,25 @@ def _absolute_control():
         doc=("Eq. (1): F = s R(omega, phi, kappa) x + C - X, R = R_kappa R_phi R_omega. "
              "With X = 0 the value is the transformed point, and the Jacobians give the "
              "chain rule for any condition written in object space."),
+    )
+
+
+def _absolute_control_increment():
+    X = Block("control_point", "observation", sp.symbols("X Y Z", real=True))
+    d_omega, d_phi, d_kappa = sp.symbols("d_omega d_phi d_kappa", real=True)
+    R = R_increment(d_omega, d_phi, d_kappa) * sp.Matrix(3, 3, attitude.symbols)
+    F = s * R * sp.Matrix(model.symbols) + sp.Matrix([Cx, Cy, Cz]) - sp.Matrix(X.symbols)
+    return Condition(
+        eq="1", name="absolute_control_increment", family="sequential", kind="sequential",
+        title="Eq. (1) with the rotation as a local increment R = R(dtheta) R0 (any attitude)",
+        blocks=[_angles(s, d_omega, d_phi, d_kappa, Cx, Cy, Cz), model, X, attitude], expression=F,
+        count="3 per full control point, 1 per known coordinate",
+        independent=lambda n: 3 * n, min_points=1, shared=1,
+        doc=("Eq. (1): F = s R(dtheta) R0 x + C - X, R0 = [r_11 .. r_33] the current rotation "
+             "(row by row), dtheta = (d_omega, d_phi, d_kappa) its local increment, linearized at "
+             "dtheta = 0. The Jacobian with respect to dtheta has full rank at every attitude, "
+             "where the one of absolute_control with respect to (omega, phi, kappa) loses rank at "
+             "phi = +-90 degrees; the adjustment steps R <- R(dtheta) R0 and reports omega, phi, kappa."),
     )
 
 
@@ -181,7 +201,7 @@ def _azimuth(axis):
 
 
 CONDITIONS = [
-    _absolute_control(), _scale_from_distance(), _vertical_plane_trace(),
+    _absolute_control(), _absolute_control_increment(), _scale_from_distance(), _vertical_plane_trace(),
     _vertical_plane_parallel("13-14", "vertical_plane_parallel_XZ", "XZ"),
     _vertical_plane_parallel("14", "vertical_plane_parallel_YZ", "YZ"),
     _vertical_planes_level(), _horizontal_plane_level(), _vertical_line_level(),
