@@ -256,6 +256,11 @@ def _datum_section(report, result, datum=None):
                          "they act as absolute control.")
 
 
+def stalled(result):
+    """True when the iterations stopped on stalled corrections (photolib.adjustment.iterate)."""
+    return bool(getattr(getattr(result, "iteration", None), "stalled", False))
+
+
 def datum_fixing_rows(result):
     """Constraint rows that fix the datum: inner-constraint rows plus the rows of the options' holds."""
     from .datum import MinimalConstraints
@@ -292,7 +297,7 @@ def _iterations_section(report, result):
     verdict = "converged" if result.converged else "did NOT converge"
     report.paragraph(f"The adjustment {verdict} in {result.iterations} iterations (corrections: angles in "
                      "radians, lengths relative to the size of the network).")
-    if getattr(getattr(result, "iteration", None), "stalled", False):
+    if stalled(result):
         report.paragraph("The corrections stopped decreasing at round-off level before they fell below the "
                          "tolerance of the options: the adjustment converged to the attainable precision of "
                          f"double-precision arithmetic (last correction {result.history[-1]['max_correction']:.1e}).")
@@ -504,7 +509,8 @@ def bundle_result_dict(project, result):
     st = result.statistics
     test = st.variance
     out = {"format": "photolib-result", "version": 1, "source": str(project.source), "system": "simultaneous",
-           "units": project.units.as_dict(), "converged": bool(result.converged), "iterations": result.iterations,
+           "units": project.units.as_dict(), "converged": bool(result.converged),
+           "stalled": stalled(result), "iterations": result.iterations,
            "history": [{"iteration": h["iteration"], "max_correction": h["max_correction"],
                         "sigma0": _finite_or_none(h["sigma0"])} for h in result.history],
            "statistics": {"observations": result.n_observations, "unknowns": result.n_unknowns,

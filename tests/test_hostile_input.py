@@ -403,7 +403,7 @@ def test_a_stalled_correction_stops_and_says_so(tmp_path):
     done = photolib("adjust", write(tmp_path, data), "--out", tmp_path / "r.json")
     assert done.returncode == 0, done.stderr
     result = json.loads((tmp_path / "r.json").read_text())
-    assert result["converged"] and result["iterations"] < 30
+    assert result["converged"] and result["stalled"] and result["iterations"] < 30
     assert "converged to the attainable precision" in done.stdout
     assert "to the attainable precision" in done.stderr
 

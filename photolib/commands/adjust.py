@@ -232,6 +232,6 @@ def run(args):
 
 
 def _stalled_words(result):
-    stalled = getattr(getattr(result, "iteration", None), "stalled", False)
+    from ..report import stalled
     return (", to the attainable precision: the corrections stopped decreasing above the tolerance"
-            if stalled else "")
+            if stalled(result) else "")
