@@ -4,7 +4,10 @@ A :class:`Bundle` holds photos with known interior orientation (focal
 length, principal point) and unknown exterior orientation (omega, phi,
 kappa, Xc, Yc, Zc; R = R_kappa R_phi R_omega), object points, photo
 coordinates, and any number of control items (photolib.control), each
-turned into the paper's conditions:
+turned into the paper's conditions.  omega, phi, kappa are the input and
+output form; the adjustment carries each photo's R and corrects it by the
+local increment R <- R(dtheta) R0 (photolib.attitude), so any attitude
+works, also a camera looking along +-X (phi = +-90 deg, gimbal lock):
 
 ================  ===========================================================
 kind              conditions in the simultaneous system
