@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 from photolib import datum
-from photolib.attitude import near_gimbal_lock
 from photolib.bundle import Bundle
 from photolib.control import ControlItem
 from photolib.orientation import relative_orientation, resection
