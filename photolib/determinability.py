@@ -183,13 +183,19 @@ def build_conditions(items, obs, chain, object_xyz, first_col=7):
 # --------------------------------------------------------------------------- rank analysis
 
 def _whitener(A, q):
-    """W with W^T W = (A Q A^T)^+ on its range (dependent conditions dropped)."""
+    """W with W^T W = (A Q A^T)^-1 on its range (dependent conditions dropped).
+
+    Judged unit-free on D M D with a unit diagonal (D = diag(M)^(-1/2)): the
+    conditions differ in units, so their eigenvalues cannot be compared unscaled.
+    """
     M = (A * q) @ A.T
     if M.size == 0:
         return np.zeros((0, 0))
-    w, V = block_eigh(M)                      # the same range and W^T W, block by block
+    d = np.diag(M)
+    D = np.where(d > 0, 1.0 / np.sqrt(np.where(d > 0, d, 1.0)), 0.0)
+    w, V = block_eigh(M * D[:, None] * D[None, :])     # the same range and W^T W, block by block
     keep = w > 1e-12 * max(w.max(initial=0.0), 1e-300)
-    return (V[:, keep] / np.sqrt(w[keep])).T
+    return (V[:, keep] / np.sqrt(w[keep])).T * D[None, :]
 
 
 def rank_analysis(A, B, q, column_scale, n_main=7, rtol=1e-8, reference=1.0, min_singular=0.0, rank=None):

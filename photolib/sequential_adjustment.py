@@ -145,11 +145,11 @@ class Chain:
 
 
 def _at_increment(orientation):
-    """(orientation with dtheta = 0, R0 row by row) of Eq. (1) in increment form."""
-    R0 = rotation_opk(*orientation[1:4])
+    """(orientation with dtheta = 0, R0 row by row) of Eq. (1) in increment form; orientation (..., 7)."""
     at = np.array(orientation, dtype=float)
-    at[1:4] = 0.0
-    return at, R0.reshape(9)
+    R0 = np.array([rotation_opk(*o) for o in at[..., 1:4].reshape(-1, 3)]).reshape(at.shape[:-1] + (9,))
+    at[..., 1:4] = 0.0
+    return at, R0
 
 
 def _absolute_control_increment(orientation, model_point, control_point):
@@ -180,6 +180,17 @@ class Term:
         ``rotation``: parameter columns of omega, phi, kappa whose Jacobians are
         taken with respect to the local increment (Eq. (1) terms and chains).
         """
+        args, chained = self.inputs(x, l, transformed, rotation)
+        F, J = _generated(self.name, self.local(rotation), args)
+        return self.outputs(F, J, chained, x)
+
+    def local(self, rotation):
+        """True when this Eq. (1) term takes omega, phi, kappa as a local increment (``rotation`` columns)."""
+        return (self.name == "absolute_control" and rotation is not None
+                and self.blocks["orientation"][1][1:4] == [("x", c) for c in rotation])
+
+    def inputs(self, x, l, transformed=None, rotation=None):
+        """(arguments of the generated function, {point block: (dX/dx, dX/dmodel)} of the chained ones)."""
         u, args, chained = len(x), [], {}
         transformed = transformed or {}
         for bname, role, size in self.spec["blocks"]:
@@ -196,10 +207,11 @@ class Term:
                 args.append(vals if size > 1 else vals[0])
             else:
                 args.append(np.asarray(src, dtype=float))
-        local = (self.name == "absolute_control" and rotation is not None
-                 and self.blocks["orientation"][1][1:4] == [("x", c) for c in rotation])
-        with np.errstate(all="ignore"):       # degenerate geometry gives non-finite values, checked by the caller
-            F, J = _absolute_control_increment(*args) if local else conditions.evaluate(self.name, *args)
+        return args, chained
+
+    def outputs(self, F, J, chained, x):
+        """The generated (F, J) of this term's instances as (F, dF/dx, dF/dl, l indices), see :meth:`evaluate`."""
+        u = len(x)
         if F.ndim == 1:
             F, J = F[None], {k: v[None] for k, v in J.items()}
         if self.rows is not None:
@@ -229,6 +241,46 @@ class Term:
         return F, dF_dx, np.concatenate(dF_dl, axis=2), np.concatenate(index, axis=1).astype(int)
 
 
+def _generated(name, local, args):
+    """(F, J) of a catalogue condition (Eq. (1) in its increment form when ``local``)."""
+    with np.errstate(all="ignore"):       # degenerate geometry gives non-finite values, checked by the caller
+        return _absolute_control_increment(*args) if local else conditions.evaluate(name, *args)
+
+
+def _evaluate_batched(terms, x, l, transformed, rotation):
+    """Term.evaluate of every term, with one generated call per condition (instances of all its terms at once)."""
+    groups = {}
+    for t, term in enumerate(terms):
+        local = term.local(rotation)
+        groups.setdefault((term.name, local), []).append(t)
+    out = [None] * len(terms)
+    for (name, local), members in groups.items():
+        inputs = [terms[t].inputs(x, l, transformed.get(t), rotation) for t in members]
+        if len(members) == 1:
+            F, J = _generated(name, local, inputs[0][0])
+            out[members[0]] = terms[members[0]].outputs(F, J, inputs[0][1], x)
+            continue
+        blocks = terms[members[0]].spec["blocks"]
+        counts = [_instances(args, blocks) for args, _ in inputs]
+        stacked = [np.concatenate([np.broadcast_to(args[b], (n,) + ((size,) if size > 1 else ()))
+                                   for (args, _), n in zip(inputs, counts)])
+                   for b, (_, _, size) in enumerate(blocks)]
+        F, J = _generated(name, local, stacked)
+        start = 0
+        for t, (_, chained), n in zip(members, inputs, counts):
+            part = slice(start, start + n)
+            start += n
+            out[t] = terms[t].outputs(F[part], {k: v[part] for k, v in J.items()}, chained, x)
+    return out
+
+
+def _instances(args, blocks):
+    """Number of instances a term's arguments broadcast to (1 for a single instance)."""
+    shapes = [np.shape(a) if size == 1 else np.shape(a)[:-1] for a, (_, _, size) in zip(args, blocks)]
+    shape = np.broadcast_shapes(*shapes)
+    return int(shape[0]) if shape else 1
+
+
 def assemble(terms, x, l, rows=None, rotation=None):
     """Misclosures F (m,), A = dF/dl (m, n), B = dF/dx (m, u) and the item of each row.
 
@@ -239,8 +291,7 @@ def assemble(terms, x, l, rows=None, rotation=None):
     Fs, Bs, rows_A, cols_A, vals_A, items = [], [], [], [], [], []
     m = 0
     transformed = _transform_all(terms, x, l, rotation)
-    for t, term in enumerate(terms):
-        F, Jx, Jl, idx = term.evaluate(x, l, transformed.get(t), rotation)
+    for term, (F, Jx, Jl, idx) in zip(terms, _evaluate_batched(terms, x, l, transformed, rotation)):
         N, r = F.shape
         Fs.append(F.reshape(-1))
         Bs.append(Jx.reshape(N * r, len(x)))
@@ -400,10 +451,13 @@ def block_eigh(M):
 
 
 def _weight_of_conditions(M, items, context):
-    """(A Q A^T)^-1, with a clear error when some conditions carry no error or are dependent."""
+    """(A Q A^T)^-1, with a clear error when some conditions carry no error or are dependent.
+
+    Unit-free: a condition without error has a zero diagonal (its conditions differ in units, a
+    diagonal cannot be compared with another's); dependence is judged on D M D with a unit diagonal.
+    """
     d = np.diag(M)
-    scale = max(d.max(initial=0.0), 1e-300)
-    bad = np.flatnonzero(d <= 1e-14 * scale)
+    bad = np.flatnonzero(~(d > 0))
     if bad.size:
         raise AdjustmentError(f"{context}: conditions of {_names_of(bad, items)} involve no observation "
                               "with a standard deviation (give the model sigma or the value's sigma)")

@@ -200,3 +200,32 @@ def test_the_sensitivity_of_a_condition_to_its_observations_is_judged_unit_free(
     assert np.isfinite(lin.terms[0].W).all()
     AQA = np.array([[[1e-30, 0.0], [0.0, 0.0]], [[2.0, 2.0], [2.0, 2.0]], [[1e-200, 0.0], [0.0, 1e-200]]])
     assert list(_insensitive(AQA)) == [True, True, False]
+
+
+# ---------------------------------------------------------------------------- the sequential system
+
+MODEL = pj.load_json("examples/model_surface.json")
+
+
+@lru_cache(maxsize=None)
+def _orient(factor=1.0, unit="m"):
+    from photolib.commands.orient import orient
+    data = copy.deepcopy(MODEL)
+    data["units"]["length"] = unit
+    for item in data["control"]:                  # object-space lengths; the model coordinates stay
+        if item["type"] in LENGTH_KINDS:
+            for key in ("value", "sigma"):
+                if key in item:
+                    item[key] = _scale(item[key], factor)
+    return orient(pj.validate_model(data, source="test"))
+
+
+@pytest.mark.parametrize("factor, unit", [(1e-3, "m"), (0.03, "m"), (1e3, "m"), (1.0, "mm"), (1.0, "km"),
+                                          (1.0, "um")])
+def test_the_absolute_orientation_of_a_scaled_model_is_the_same(factor, unit):
+    """Eq. (1) with all its relative control: the same s0, redundancy and status; the scale s scaled
+    with the object space (a unit relabels the model coordinates too: s stays)."""
+    ref, result = _orient(), _orient(factor, unit)
+    assert result.redundancy == ref.redundancy and result.status == ref.status
+    assert result.sigma0 == pytest.approx(ref.sigma0, rel=1e-9)
+    assert result.parameters["s"] == pytest.approx(ref.parameters["s"] * factor, rel=1e-9)
