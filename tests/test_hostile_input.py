@@ -380,12 +380,16 @@ def test_a_closed_stdout_still_writes_the_files(tmp_path):
 def test_ctrl_c_is_exit_130_with_one_line(tmp_path):
     data = documented("photolib-project")
     data["points"] += [{"id": f"u{k}"} for k in range(300_000)]      # validation takes a while
-    source = write(tmp_path, data)
+    source = write(tmp_path, data, "interrupted_project.json")
     process = subprocess.Popen([sys.executable, "-m", "photolib", "adjust", str(source)], cwd=ROOT, env=env(),
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = Path(f"/proc/{process.pid}")
     deadline = time.monotonic() + 30
-    while time.monotonic() < deadline and process.poll() is None:      # wait until photolib imports numpy
-        if "numpy" in Path(f"/proc/{process.pid}/maps").read_text(errors="replace"):
+    while time.monotonic() < deadline and process.poll() is None:
+        # after exec (the command line names the file; before it the child is a copy of pytest, numpy
+        # included), once photolib imports numpy: Python's Ctrl-C handler is in place
+        if source.name in (proc / "cmdline").read_text(errors="replace") and \
+                "numpy" in (proc / "maps").read_text(errors="replace"):
             break
         time.sleep(0.05)
     time.sleep(0.2)
