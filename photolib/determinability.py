@@ -37,7 +37,7 @@ import numpy as np
 from .conditions import instances, point_blocks
 from .control import ControlError, ControlItem
 from .sequential import Chain, Observations, Term, assemble, circle_fit, sphere_fit
-from .sequential_adjustment import block_eigh
+from .sequential_adjustment import block_eigh, cofactor_of_conditions
 
 __all__ = ["PARAMETERS", "Determinability", "object_terms", "analyse", "rank_analysis", "describe",
            "paper_cases", "analyse_case", "equivalences", "PAPER_CLAIMS", "format_table"]
@@ -188,7 +188,7 @@ def _whitener(A, q):
     Judged unit-free on D M D with a unit diagonal (D = diag(M)^(-1/2)): the
     conditions differ in units, so their eigenvalues cannot be compared unscaled.
     """
-    M = (A * q) @ A.T
+    M = cofactor_of_conditions(A, q)
     if M.size == 0:
         return np.zeros((0, 0))
     d = np.diag(M)

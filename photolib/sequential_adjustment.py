@@ -33,7 +33,7 @@ from .generated.sequential import absolute_control, absolute_control_increment
 from .rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
 
 __all__ = ["AdjustmentError", "NotDeterminedError", "Observations", "Chain", "Term", "assemble",
-           "independent_rows", "condition_blocks", "block_eigh", "Adjustment", "gauss_helmert"]
+           "independent_rows", "cofactor_of_conditions", "condition_blocks", "block_eigh", "Adjustment", "gauss_helmert"]
 
 
 class AdjustmentError(ControlError):
@@ -380,7 +380,7 @@ def _step(x, cols, dx, local):
 def _euler_covariance(terms, x, l, q, rows, cols, names, context, fallback):
     """(N, Qxx, cond) of the estimates in omega, phi, kappa at the solution; ``fallback`` where singular."""
     F, A, B, items = assemble(terms, x, l, rows)
-    Mi = _weight_of_conditions((A * q) @ A.T, items, context)
+    Mi = _weight_of_conditions(cofactor_of_conditions(A, q), items, context)
     Bs = B[:, cols]
     N = Bs.T @ Mi @ Bs
     try:
@@ -410,6 +410,19 @@ class Adjustment:
 def _names_of(rows, items):
     names = list(dict.fromkeys(items[r].name if hasattr(items[r], "name") else str(items[r]) for r in rows))
     return ", ".join(repr(n) for n in names)
+
+
+def cofactor_of_conditions(A, q):
+    """A Q A^T, Q = diag(q), the cofactor matrix of the conditions.
+
+    The sequential problems are small (tens to hundreds of conditions): a
+    multi-threaded BLAS product there costs more in starting its threads
+    than in arithmetic on a busy machine, so small ones are summed by
+    einsum in one thread.
+    """
+    if A.shape[0] ** 2 * A.shape[1] > 2e7:
+        return (A * q) @ A.T
+    return np.einsum("ik,jk->ij", A * q, A)
 
 
 def condition_blocks(M):
@@ -542,7 +555,7 @@ def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, co
         if not (np.all(np.isfinite(F)) and np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
             raise AdjustmentError(f"{context}: the conditions cannot be evaluated (degenerate geometry)")
         w = F - A @ v
-        Mi = _weight_of_conditions((A * q) @ A.T, items, context)
+        Mi = _weight_of_conditions(cofactor_of_conditions(A, q), items, context)
         Bs = B[:, cols]
         N = Bs.T @ Mi @ Bs
         dx, Qxx, cond = _solve_normal(N, -Bs.T @ Mi @ w, nullity, [names[c] for c in cols], context)
