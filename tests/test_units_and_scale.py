@@ -78,9 +78,11 @@ def assert_same_network(result, factor, sigma_factor=1.0):
 def test_a_scaled_network_gives_the_same_s0_and_scaled_coordinates(factor):
     result = adjust(scaled(EXAMPLE, factor))
     assert_same_network(result, factor)
-    # the condition tested against CONDITION_LIMIT is unit-free: the same at every size (up to the basis that
-    # the inner constraints choose in the free space); the old estimate grew by 1e5 from 1e3 down to 1e-2
-    assert result.iteration.solution.condition == pytest.approx(reference().iteration.solution.condition, rel=0.1)
+    # the condition tested against CONDITION_LIMIT is unit-free: the same at every size up to the basis that
+    # the inner constraints choose in the free space (round-off decides it: within a factor 3 here); the
+    # old estimate went from 5e5 to 3e13 over 10 to 0.03
+    ratio = result.iteration.solution.condition / reference().iteration.solution.condition
+    assert 1 / 3 < ratio < 3
 
 
 @pytest.mark.parametrize("factor", [1e-2, 1e2])
