@@ -556,7 +556,7 @@ def describe_singular(solution):
     unit_free = V[:, np.argmin(np.abs(w))]
     n_y = 6 * L.n_photos
     if np.sum(unit_free[n_y:] ** 2) > 0.5:
-        return solution.global_conflict(unit_free[n_y:])
+        return solution.global_conflict(unit_free)
     weakest = unit_free * scale
     photo_part = weakest[:n_y].reshape(-1, 6)
     share = np.sum(unit_free[:n_y].reshape(-1, 6) ** 2, axis=1)

@@ -18,26 +18,22 @@ so the cost grows linearly with the number of points.
 reference for tiny problems and tests).  Both give blocks of the inverse,
 the cofactor matrix Q_xx, through ``cofactor(r, c)``.
 
-Whether a block is singular, and why, is decided on a unit-free form of it
-(:func:`_bordered_scale`: Jacobi scaling of N, constraint rows of unit
-norm), the same for any length unit, any size of the network and any
-uniform change of the sigmas; the solves use the same scaling.  A singular
-group block is either dependent constraint rows -- a conflict, reported
-with the items whose rows are dependent -- or undetermined points
-(:func:`_dependent_rows`).
+Whether a block is singular, and why, is decided on a unit-free form of it,
+the same for any length unit, any size of the network and any uniform
+change of the sigmas (photolib.singularity); the solves use the same
+scaling.
 """
 from dataclasses import dataclass
 
 import numpy as np
 
 from .layout import _Ref
+from .singularity import (CONDITION_LIMIT, _bordered_scale, _equilibrated_condition,  # noqa: F401
+                          _scaled_condition, _singular_group, global_conflict)
 from .terms import SIZES, ConstraintConflictError, SingularSystemError, Unknown
 from .terms import matvec as _mv
 
 __all__ = ["CONDITION_LIMIT", "ReducedSolution", "DenseSolution", "solve_reduced", "solve_dense"]
-
-CONDITION_LIMIT = 1e12          # condition number of the unit-free D M D (_bordered_scale) treated as singular
-
 
 class _ReducedSink:
     """Accumulates the bordered system in reduced form: S (photos and global rows), M_g, K_g, Kk_g."""
@@ -174,49 +170,6 @@ def _add_constraint(sink, rows, col, C):
 # solving
 
 
-def _bordered_scale(M, from_rows=None):
-    """Unit-free symmetric scaling D of a stack of bordered matrices [N C^T; C 0] (see below).
-
-    * an unknown with N_ii > 0: Jacobi, D_i = 1 / sqrt(N_ii), so D N D has a unit diagonal;
-    * a row with a zero diagonal -- a constraint row (its multiplier) -- then to unit norm over
-      the scaled unknowns of the first kind (D_k);
-    * an unknown seen by no observation (zero diagonal, zero row of N), or one that only its
-      constraints determine (``from_rows``, a mask: the parameters of a shape, even with an
-      observed radius), by its largest coefficient in the scaled constraint rows.
-
-    A change of the length unit or of the network's size multiplies every unknown and every
-    condition by a power of the factor, M -> T M T with T diagonal; a uniform change of the
-    observation sigmas multiplies N by a constant.  D M D is the same in every case, so the
-    rank and conflict decisions made on it are unit-free.
-    """
-    diagonal = np.diagonal(M, axis1=-2, axis2=-1)
-    observed = diagonal > 0
-    if from_rows is not None:
-        observed = observed & ~from_rows
-    scale = np.where(observed, 1.0 / np.sqrt(np.where(observed, diagonal, 1.0)), 0.0)
-    row_norm = np.sqrt(np.sum((M * scale[..., None, :]) ** 2, axis=-1))
-    rows = ~observed & (row_norm > 0)
-    scale = np.where(rows, 1.0 / np.where(rows, row_norm, 1.0), scale)
-    largest = np.max(np.abs(M * scale[..., None, :]), axis=-1)
-    rest = scale == 0
-    return np.where(rest, 1.0 / np.where(rest & (largest > 0), largest, 1.0), scale)
-
-
-def _equilibrated_condition(M, from_rows=None):
-    """(condition numbers, scale) of a stack of bordered matrices in the unit-free scaling of
-    :func:`_bordered_scale`: the quantity tested against :data:`CONDITION_LIMIT`."""
-    scale = _bordered_scale(M, from_rows)
-    return _scaled_condition(M, scale), scale
-
-
-def _scaled_condition(M, scale):
-    """Condition numbers (ratio of the extreme |eigenvalues|) of a stack of symmetric D M D."""
-    Me = M * scale[..., :, None] * scale[..., None, :]
-    lam = np.abs(np.linalg.eigvalsh(0.5 * (Me + np.swapaxes(Me, -1, -2))))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(lam.min(axis=-1) > 0, lam.max(axis=-1) / lam.min(axis=-1), np.inf)
-
-
 def _scaled_inverse(M, scale):
     """Inverse of a stack of matrices through the equilibrated matrix D M D (D = diag(scale))."""
     Me = M * scale[..., :, None] * scale[..., None, :]
@@ -318,21 +271,9 @@ class ReducedSolution:
         self._Sinv = None
         self._Qzz = self._Qzy = None
 
-    def global_conflict(self, weights):
-        """ConstraintConflictError naming the global rows (constraints on photos, datum rows) whose
-        unit-free ``weights`` (a near-null combination of their multipliers) are not negligible."""
-        L, lin = self.L, self.lin
-        owner = []                                   # (term, instance) of every global row, in row order
-        for t, rows in enumerate(L.term_rows):
-            if rows is not None and rows[0] == "k":
-                owner += [(t, n) for n in range(len(rows[1])) for _ in range(lin.terms[t].F.shape[1])]
-        labels = [None] * len(owner) + [gr.label for gr in self.global_rows for _ in range(gr.n_rows)]
-        owner += [None] * (len(labels) - len(owner))
-        involved = np.flatnonzero(np.abs(weights) > 0.1 * np.abs(weights).max())
-        rows = [owner[i] for i in involved if owner[i] is not None]
-        extra = [labels[i] for i in involved if labels[i] is not None]
-        return _conflict(lin, rows, f"condition {self.condition:.1e} of the unit-free reduced normal equations, "
-                                    f"above {CONDITION_LIMIT:.0e}, along a combination of their multipliers", extra)
+    def global_conflict(self, direction):
+        """The ConstraintConflictError of a dependency in ``direction`` (photolib.singularity)."""
+        return global_conflict(self, direction)
 
     # -- elimination of the groups -----------------------------------------
 
@@ -513,93 +454,6 @@ class DenseSolution:
         ra = self.L.full_address(r)[:, None, None] + np.arange(r.size)[None, :, None]
         ca = self.L.full_address(c)[:, None, None] + np.arange(c.size)[None, None, :]
         return self._inverse[ra, ca]
-
-
-def _group_rows(lin, group):
-    """(term index, instance) of every constraint row of a group block, in the block's row order."""
-    L = lin.layout
-    owner = np.zeros((L.group_rows[group], 2), dtype=int)
-    for t, lt in enumerate(lin.terms):
-        kind, base, groups = L.term_rows[t] or (None, None, None)
-        if lt.W is None and kind == "g":
-            for n in np.flatnonzero(groups == group):
-                owner[base[n]:base[n] + lt.F.shape[1]] = (t, n)
-    return owner
-
-
-def _dependent_rows(C, N):
-    """Which of the two ways a scaled bordered block [N C^T; C 0] is singular (unit-free).
-
-    Returns (dependency, weights, smallest): ``dependency`` True when the
-    constraint rows depend on each other (a combination of the rows of C,
-    each normalized, vanishes: its squared smallest singular value relative
-    to the largest is below the determinedness of the unknowns), False when
-    the unknowns are not determined (N projected on the null space of C,
-    Z^T N Z, has a near-zero eigenvalue relative to the largest of N);
-    ``weights`` (rows, k) the combinations of the normalized rows that
-    vanish (left singular vectors), ``smallest`` the smallest singular value.
-    """
-    m, u = C.shape
-    rows = C / np.maximum(np.linalg.norm(C, axis=1, keepdims=True), 1e-300)
-    U, s, Vt = np.linalg.svd(rows)
-    s_all = np.concatenate([s, np.zeros(max(0, m - u))])         # more rows than unknowns: dependent
-    ratio2 = (s_all / max(s_all[0], 1e-300)) ** 2
-    if m < u:
-        Z = Vt[m:].T
-        lam = np.linalg.eigvalsh(Z.T @ N @ Z)
-        determined = max(lam[0], 0.0) / max(np.linalg.eigvalsh(N)[-1], 1e-300)
-    else:
-        determined = np.inf
-    weak = ratio2 < min(determined, 1.0 / CONDITION_LIMIT)
-    weak[-1] = True
-    return bool(ratio2[-1] < determined), U[:, weak], float(s_all[-1] / max(s_all[0], 1e-300))
-
-
-def _singular_group(lin, group, M, scale, condition):
-    """The error for a singular group block: dependent (redundant or contradictory) constraints, or
-    undetermined points, decided on the unit-free block D M D (:func:`_dependent_rows`)."""
-    L, P = lin.layout, lin.parameters
-    points, shapes = L.members(group)
-    names = [repr(P.name("point", p)) for p in points]
-    u = L.group_unknowns[group]
-    owner = _group_rows(lin, group)
-    items = sorted({lin.terms[t].term.labels[n] for t, n in owner})
-    Me = M * scale[:, None] * scale[None, :]
-    if u < len(M):
-        dependency, weights, smallest = _dependent_rows(Me[u:, :u], Me[:u, :u])
-        if dependency:
-            involved = np.flatnonzero(np.max(np.abs(weights), axis=1) > 0.1 * np.abs(weights).max())
-            return _conflict(lin, owner[involved], f"smallest singular value {smallest:.1e} of their unit-free "
-                             f"rows; condition {condition:.1e} of the unit-free normal equations, above "
-                             f"{CONDITION_LIMIT:.0e}")
-    if len(shapes) and u == len(M):
-        return SingularSystemError(f"shape {P.name('shape', shapes[0])!r} has no condition")
-    what = f"point {names[0]}" if len(names) == 1 else f"points {', '.join(names)}"
-    if items:
-        what += f" (with {', '.join(map(repr, items))})"
-    return SingularSystemError(f"{what} not determined: the rays do not intersect well enough "
-                               "(too few photos, or a too small intersection angle) for the constraints given "
-                               f"(condition {condition:.1e} of the unit-free normal equations of these points, "
-                               f"above {CONDITION_LIMIT:.0e})")
-
-
-def _conflict(lin, rows, evidence, extra=()):
-    """ConstraintConflictError naming the control items (and points) of the dependent ``rows``
-    ((term, instance) pairs) and, from ``extra``, global rows by label."""
-    P = lin.parameters
-    items, points = [], []
-    for t, n in rows:
-        term = lin.terms[t].term
-        items.append(term.labels[n])
-        for unknown in term.unknowns:
-            if unknown.kind in ("point", "photo"):
-                points.append(P.name(unknown.kind, unknown.index[n]))
-    items = sorted(set(items) | set(extra))
-    points = list(dict.fromkeys(points))
-    on = f" on {', '.join(map(repr, points))}" if points else ""
-    return ConstraintConflictError(
-        f"constraints {', '.join(map(repr, items))}{on} are redundant or contradict each other: a combination "
-        f"of their rows vanishes ({evidence}); remove or correct one")
 
 
 def solve_reduced(lin, global_rows=None):

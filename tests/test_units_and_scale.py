@@ -150,6 +150,20 @@ def test_contradicting_exact_camera_distances_are_a_conflict_naming_both():
     assert "'base A', 'base B'" in message and "base P1-P2" not in message
 
 
+def test_a_conflict_of_constraints_on_photos_and_points_names_all_three():
+    """A camera station and a point held exactly, and an exact distance between them: the distance's row
+    is a combination of the holds' rows, one of them local to the point's group (eliminated first)."""
+    station, point = reference().photos["P1"][3:], reference().points["rock_3"]
+    data = copy.deepcopy(EXAMPLE)
+    data["control"] += [
+        {"type": "control_point", "points": ["P1"], "value": list(station), "name": "station P1"},
+        {"type": "control_point", "points": ["rock_3"], "value": list(point), "name": "survey rock_3"},
+        {"type": "distance", "points": ["P1", "rock_3"], "value": float(np.linalg.norm(station - point)) + 0.01,
+         "name": "tape P1"}]
+    message = _conflict_message(data)
+    assert "'station P1', 'survey rock_3', 'tape P1'" in message
+
+
 @pytest.mark.parametrize("factor", [1.0, 0.03])
 def test_x_y_held_exactly_on_a_point_of_a_plane_converges(factor):
     slab = reference().points["slab_1"] * factor
