@@ -30,6 +30,11 @@ Scenes:
   turned +-15 degrees so that neighbours converge) looking at a strip 4-20 m
   ahead; terrain points over the strip; one set of features every 40 m.
 
+:func:`ring_mission` builds a ring network (stations on a circle looking
+inward, every azimuth; 4 distances, a level platform and a vertical panel on
+the far side of the pair with most common points) for the approximations of
+large networks (benchmarks/approximations.py).
+
 Point ids: ``t0001``... terrain; features by role (``gnomon_top``,
 ``deck_1``, ``rock_3``, ...; prefixed ``g2_``, ``g3_`` ... for the further
 feature groups of the benchmark).  Photo ids ``P1``, ``P2``, ...
@@ -455,7 +460,8 @@ def ring_mission(seed=0, n_photos=50, n_points=5000, sigma_photo=SIGMA_PHOTO, ra
     xy = np.vstack([crowd_xy, np.column_stack([r * np.cos(a), r * np.sin(a)])])
     terrain = np.column_stack([xy, _terrain_height(xy[:, 0], xy[:, 1])])
     far = np.array([-0.6 * radius, 0.0])
-    table = [np.r_[far + [0.3 * np.cos(t), 0.3 * np.sin(t) - 0.5], 0.3] for t in np.linspace(0, 2 * np.pi, 6, endpoint=False)]
+    table = [np.r_[far + [0.3 * np.cos(t), 0.3 * np.sin(t) - 0.5], 0.3]
+             for t in np.linspace(0, 2 * np.pi, 6, endpoint=False)]
     panel = [np.r_[far + [-0.3, u], h] for u, h in zip(np.linspace(-0.1, 0.6, 6), (0.1, 0.7, 0.3, 0.6, 0.2, 0.5))]
     features = {f"table_{i + 1}": p for i, p in enumerate(table)} | {f"panel_{i + 1}": p for i, p in enumerate(panel)}
     ids = list(features)

@@ -33,7 +33,8 @@ from .generated.sequential import absolute_control, absolute_control_increment
 from .rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
 
 __all__ = ["AdjustmentError", "NotDeterminedError", "Observations", "Chain", "Term", "assemble",
-           "independent_rows", "cofactor_of_conditions", "condition_blocks", "block_eigh", "Adjustment", "gauss_helmert"]
+           "independent_rows", "cofactor_of_conditions", "condition_blocks", "block_eigh", "Adjustment",
+           "gauss_helmert"]
 
 
 class AdjustmentError(ControlError):
@@ -180,9 +181,7 @@ class Term:
         ``rotation``: parameter columns of omega, phi, kappa whose Jacobians are
         taken with respect to the local increment (Eq. (1) terms and chains).
         """
-        args, chained = self.inputs(x, l, transformed, rotation)
-        F, J = _generated(self.name, self.local(rotation), args)
-        return self.outputs(F, J, chained, x)
+        return _evaluate_group([self], x, l, [transformed], rotation)[:4]
 
     def local(self, rotation):
         """True when this Eq. (1) term takes omega, phi, kappa as a local increment (``rotation`` columns)."""
@@ -209,36 +208,14 @@ class Term:
                 args.append(np.asarray(src, dtype=float))
         return args, chained
 
-    def outputs(self, F, J, chained, x):
-        """The generated (F, J) of this term's instances as (F, dF/dx, dF/dl, l indices), see :meth:`evaluate`."""
-        u = len(x)
-        if F.ndim == 1:
-            F, J = F[None], {k: v[None] for k, v in J.items()}
-        if self.rows is not None:
-            F, J = F[:, self.rows], {k: v[:, self.rows] for k, v in J.items()}
-        N, r = F.shape
-        dF_dx, dF_dl, index = np.zeros((N, r, u)), [], []
-        for bname, role, size in self.spec["blocks"]:
+    def pattern(self, rotation):
+        """What decides whether terms can share one generated call: condition, rows, kinds of the sources."""
+        kinds = []
+        for bname, _, _ in self.spec["blocks"]:
             kind, src = self.blocks[bname]
-            if kind == "points":
-                Jb = J[bname]
-                if bname in chained:
-                    dX_dx, dX_dm = chained[bname]
-                    dF_dx += np.einsum("nrk,nku->nru", Jb, dX_dx)
-                    Jb = np.einsum("nrk,nkm->nrm", Jb, dX_dm)
-                dF_dl.append(np.broadcast_to(Jb, (N, r, 3)))
-                index.append(np.broadcast_to(src, (N, 3)))
-            elif kind == "vector":
-                Jb = J[bname]
-                for k, (what, c) in enumerate(src):
-                    if what == "x":
-                        dF_dx[..., c] += Jb[..., k]
-                    elif what == "l":
-                        dF_dl.append(np.broadcast_to(Jb[..., k:k + 1], (N, r, 1)))
-                        index.append(np.full((N, 1), c))
-        if not dF_dl:
-            return F, dF_dx, np.zeros((N, r, 0)), np.zeros((N, 0), int)
-        return F, dF_dx, np.concatenate(dF_dl, axis=2), np.concatenate(index, axis=1).astype(int)
+            kinds.append((kind, self.chain is not None) if kind == "points" else
+                         (kind, tuple(k for k, _ in src)) if kind == "vector" else (kind,))
+        return (self.name, self.local(rotation), None if self.rows is None else tuple(self.rows), tuple(kinds))
 
 
 def _generated(name, local, args):
@@ -247,31 +224,63 @@ def _generated(name, local, args):
         return _absolute_control_increment(*args) if local else conditions.evaluate(name, *args)
 
 
-def _evaluate_batched(terms, x, l, transformed, rotation):
-    """Term.evaluate of every term, with one generated call per condition (instances of all its terms at once)."""
-    groups = {}
-    for t, term in enumerate(terms):
-        local = term.local(rotation)
-        groups.setdefault((term.name, local), []).append(t)
-    out = [None] * len(terms)
-    for (name, local), members in groups.items():
-        inputs = [terms[t].inputs(x, l, transformed.get(t), rotation) for t in members]
-        if len(members) == 1:
-            F, J = _generated(name, local, inputs[0][0])
-            out[members[0]] = terms[members[0]].outputs(F, J, inputs[0][1], x)
-            continue
-        blocks = terms[members[0]].spec["blocks"]
+def _evaluate_group(group, x, l, transformed, rotation):
+    """(F (N, r), dF/dx (N, r, u), dF/dl (N, r, K), l indices (N, K), instances per term) of terms of one pattern.
+
+    All instances of all the terms in ``group`` (one :meth:`Term.pattern`) go
+    through one generated call; their rows follow term by term.
+    """
+    first, u = group[0], len(x)
+    blocks = first.spec["blocks"]
+    inputs = [term.inputs(x, l, tr, rotation) for term, tr in zip(group, transformed)]
+    if len(group) == 1:
+        F, J = _generated(first.name, first.local(rotation), inputs[0][0])
+        if F.ndim == 1:
+            F, J = F[None], {k: v[None] for k, v in J.items()}
+        counts = [len(F)]
+    else:
         counts = [_instances(args, blocks) for args, _ in inputs]
         stacked = [np.concatenate([np.broadcast_to(args[b], (n,) + ((size,) if size > 1 else ()))
                                    for (args, _), n in zip(inputs, counts)])
                    for b, (_, _, size) in enumerate(blocks)]
-        F, J = _generated(name, local, stacked)
-        start = 0
-        for t, (_, chained), n in zip(members, inputs, counts):
-            part = slice(start, start + n)
-            start += n
-            out[t] = terms[t].outputs(F[part], {k: v[part] for k, v in J.items()}, chained, x)
-    return out
+        F, J = _generated(first.name, first.local(rotation), stacked)
+    if first.rows is not None:
+        F, J = F[:, first.rows], {k: v[:, first.rows] for k, v in J.items()}
+    N, r = F.shape
+    dF_dx, dF_dl, index = np.zeros((N, r, u)), [], []
+    for bname, role, size in blocks:
+        kind = first.blocks[bname][0]
+        sources = [term.blocks[bname][1] for term in group]
+        if kind == "points":
+            Jb = J[bname]
+            if first.chain is not None:
+                dX_dx, dX_dm = (_stack([c[bname][j] for _, c in inputs], counts, shape)
+                                for j, shape in ((0, (3, u)), (1, (3, 3))))
+                dF_dx += np.einsum("nrk,nku->nru", Jb, dX_dx)
+                Jb = np.einsum("nrk,nkm->nrm", Jb, dX_dm)
+            dF_dl.append(np.broadcast_to(Jb, (N, r, 3)))
+            index.append(_stack(sources, counts, (3,)))
+        elif kind == "vector":
+            Jb = J[bname]
+            for k, (what, _) in enumerate(first.blocks[bname][1]):
+                if what == "c":
+                    continue
+                column = np.repeat([src[k][1] for src in sources], counts)
+                if what == "x":
+                    np.add.at(dF_dx, (np.arange(N)[:, None], np.arange(r)[None, :], column[:, None]), Jb[..., k])
+                else:
+                    dF_dl.append(Jb[..., k:k + 1])
+                    index.append(column[:, None])
+    if not dF_dl:
+        return F, dF_dx, np.zeros((N, r, 0)), np.zeros((N, 0), int), counts
+    return F, dF_dx, np.concatenate(dF_dl, axis=2), np.concatenate(index, axis=1).astype(int), counts
+
+
+def _stack(arrays, counts, shape):
+    """The per-term arrays broadcast to (count,) + shape and stacked along the instances."""
+    if len(arrays) == 1:
+        return np.broadcast_to(arrays[0], (counts[0],) + shape)
+    return np.concatenate([np.broadcast_to(a, (n,) + shape) for a, n in zip(arrays, counts)])
 
 
 def _instances(args, blocks):
@@ -288,10 +297,15 @@ def assemble(terms, x, l, rows=None, rotation=None):
     ``rotation`` the columns of omega, phi, kappa differentiated as a local
     increment (see :meth:`Chain.apply`).
     """
-    Fs, Bs, rows_A, cols_A, vals_A, items = [], [], [], [], [], []
-    m = 0
+    groups = {}
+    for t, term in enumerate(terms):
+        groups.setdefault(term.pattern(rotation), []).append(t)
     transformed = _transform_all(terms, x, l, rotation)
-    for term, (F, Jx, Jl, idx) in zip(terms, _evaluate_batched(terms, x, l, transformed, rotation)):
+    Fs, Bs, rows_A, cols_A, vals_A, first_row, n_rows = [], [], [], [], [], {}, {}
+    m = 0
+    for members in groups.values():             # one generated call per pattern, rows grouped ...
+        F, Jx, Jl, idx, counts = _evaluate_group([terms[t] for t in members], x, l,
+                                                 [transformed.get(t) for t in members], rotation)
         N, r = F.shape
         Fs.append(F.reshape(-1))
         Bs.append(Jx.reshape(N * r, len(x)))
@@ -299,13 +313,18 @@ def assemble(terms, x, l, rows=None, rotation=None):
         rows_A.append(np.broadcast_to(row_index[:, :, None], Jl.shape).reshape(-1))
         cols_A.append(np.broadcast_to(idx[:, None, :], Jl.shape).reshape(-1))
         vals_A.append(Jl.reshape(-1))
-        items += [term.item] * (N * r)
-        m += N * r
+        for t, n in zip(members, counts):
+            first_row[t], n_rows[t] = m, n * r
+            m += n * r
+    order = np.concatenate([np.arange(first_row[t], first_row[t] + n_rows[t]) for t in range(len(terms))]) \
+        if terms else np.zeros(0, int)                 # ... and put back term by term
+    items = [terms[t].item for t in range(len(terms)) for _ in range(n_rows[t])]
     A = np.zeros((m, len(l)))
     if m:
         np.add.at(A, (np.concatenate(rows_A), np.concatenate(cols_A)), np.concatenate(vals_A))
-    F = np.concatenate(Fs) if Fs else np.zeros(0)
-    B = np.vstack(Bs) if Bs else np.zeros((0, len(x)))
+    F = np.concatenate(Fs)[order] if Fs else np.zeros(0)
+    B = np.vstack(Bs)[order] if Bs else np.zeros((0, len(x)))
+    A = A[order]
     if rows is not None:
         keep = np.flatnonzero(rows)
         return F[keep], A[keep], B[keep], [items[k] for k in keep]
