@@ -505,8 +505,23 @@ SEQUENTIAL = {
 
 def test_every_sequential_condition_has_a_true_geometry():
     names = {c.name for c in CATALOGUE if c.family == "sequential"}
-    missing = sorted(names - set(SEQUENTIAL) - {"absolute_control", "scale_from_distance"})
+    missing = sorted(names - set(SEQUENTIAL) - {"absolute_control", "absolute_control_increment",
+                                                 "scale_from_distance"})
     assert not missing, f"add a true geometry to tests/test_constraints.py for {missing}"
+
+
+def test_eq1_increment_form_holds_for_the_true_similarity_at_any_attitude(rng):
+    """Eq. (1) with R = R(dtheta) R0: zero for X = s R x + C, R0 any attitude (also phi = 90 deg)."""
+    from photolib.rotation import apply_rotation_increment, rotation_opk
+    f = conditions.function("absolute_control_increment")
+    for R0 in [rotation_opk(*rng.uniform(-np.pi, np.pi, 3)) for _ in range(5)] + [rotation_opk(0.3, np.pi / 2, 1.0)]:
+        dtheta, s, C = rng.uniform(-0.5, 0.5, 3), rng.uniform(0.5, 2.0), rng.uniform(-10, 10, 3)
+        x = rng.uniform(-5, 5, (6, 3))
+        X = s * x @ apply_rotation_increment(R0, dtheta).T + C
+        F, _ = f(np.r_[s, dtheta, C], x, X, R0.reshape(9))
+        assert np.abs(F).max() < 1e-12
+        F, _ = f(np.r_[s, dtheta, C], x, X + [0.0, 0.0, 1e-3], R0.reshape(9))
+        assert np.allclose(F[:, 2], -1e-3)
 
 
 @pytest.mark.parametrize("name", sorted(SEQUENTIAL))
