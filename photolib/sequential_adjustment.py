@@ -279,7 +279,8 @@ def _evaluate_group(group, x, l, transformed, rotation):
 def _stack(arrays, counts, shape):
     """The per-term arrays broadcast to (count,) + shape and stacked along the instances."""
     if len(arrays) == 1:
-        return np.broadcast_to(arrays[0], (counts[0],) + shape)
+        a = arrays[0]
+        return a if np.shape(a) == (counts[0],) + shape else np.broadcast_to(a, (counts[0],) + shape)
     return np.concatenate([np.broadcast_to(a, (n,) + shape) for a, n in zip(arrays, counts)])
 
 
