@@ -67,6 +67,7 @@ from .determinability import Determinability, analyse, build_conditions, rank_an
 from .generated.sequential import absolute_control
 from .geometry import umeyama_rotation
 from .rotation import opk_from_matrix, rotation_kappa, rotation_opk, rotation_omega, rotation_phi
+from .sequential_adjustment import cofactor_of_conditions
 from .sequential import (AdjustmentError, Chain, Observations, _check_angle, _points, _solve_normal,
                          _weight_of_conditions, _wrap, assemble, circle_fit, gauss_helmert, independent_rows,
                          level_from_vertical, line_fit, model_coordinates, plane_fit, sphere_fit)
@@ -369,7 +370,7 @@ def _undetermined(problem, adj, held, statistical=True, seed=7):
         j = PARAMETERS.index(p)
         moved_start[j] += scale[j] * rng.uniform(0.02, 0.05) * rng.choice([-1.0, 1.0])
     try:
-        second = problem.solve(moved_start, solve=adj.solved)
+        second = problem.solve(_predicted(problem, adj, moved_start), solve=adj.solved)
     except AdjustmentError:
         return free
     other = second.parameters
@@ -379,6 +380,20 @@ def _undetermined(problem, adj, held, statistical=True, seed=7):
     moved = np.abs(diff) > 1e-7 * (1.0 + np.abs(x[:7]))
     free2 = np.sum(null2 ** 2, axis=1) > 1e-9 if null2.shape[1] else np.zeros(7, bool)
     return free | free2 | moved
+
+
+def _predicted(problem, adj, moved):
+    """``moved`` with the solved parameters carried along to first order (dx = -N_ss^-1 N_sh dh), a closer start."""
+    F, A, B, items = problem.assemble(adj.parameters, adj.residuals)
+    Mi = _weight_of_conditions(cofactor_of_conditions(A, problem.obs.variances), items, problem.context)
+    s, h = np.flatnonzero(adj.solved), np.flatnonzero(~adj.solved)
+    N = B.T @ Mi @ B
+    out = moved.copy()
+    try:
+        out[s] -= np.linalg.solve(N[np.ix_(s, s)], N[np.ix_(s, h)] @ (moved[h] - adj.parameters[h]))
+    except np.linalg.LinAlgError:
+        return moved
+    return out if np.isfinite(out).all() else moved
 
 
 def _gain_if_freed(problem, adj, k):
