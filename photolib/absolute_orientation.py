@@ -67,10 +67,10 @@ from .determinability import Determinability, analyse, build_conditions, rank_an
 from .generated.sequential import absolute_control
 from .geometry import umeyama_rotation
 from .rotation import opk_from_matrix, rotation_kappa, rotation_opk, rotation_omega, rotation_phi
-from .sequential_adjustment import cofactor_of_conditions
 from .sequential import (AdjustmentError, Chain, Observations, _check_angle, _points, _solve_normal,
                          _weight_of_conditions, _wrap, assemble, circle_fit, gauss_helmert, independent_rows,
                          level_from_vertical, line_fit, model_coordinates, plane_fit, sphere_fit)
+from .sequential_adjustment import cofactor_of_conditions
 
 __all__ = ["PARAMETERS", "DEFAULTS", "PRIORITY", "OrientationResult", "absolute_orientation",
            "initial_orientation", "similarity_from_points", "validate_items"]
