@@ -53,9 +53,9 @@ from .control import ControlError, ControlItem
 from .rotation import rotation_about_line, rotation_kappa, rotation_omega, rotation_opk, rotation_phi
 # the Gauss-Helmert engine, re-exported here (photolib.absolute_orientation and
 # photolib.determinability import it, with _point, _solve_normal and _weight_of_conditions, from here)
-from .sequential_adjustment import (Adjustment, AdjustmentError, Chain, NotDeterminedError,  # noqa: F401
-                                    Observations, Term, _point, _solve_normal, _weight_of_conditions,
-                                    assemble, gauss_helmert, independent_rows)
+from .sequential_adjustment import (LEVEL_FORMS, Adjustment, AdjustmentError, Chain,  # noqa: F401
+                                    NotDeterminedError, Observations, Term, _point, _solve_normal,
+                                    _weight_of_conditions, assemble, gauss_helmert, independent_rows)
 
 __all__ = [
     "PARAMETERS", "AdjustmentError", "NotDeterminedError", "Observations", "Chain", "Term",
@@ -269,7 +269,10 @@ def _adjust(case, equations, items, obs, terms, names, x0, determines, closed_fo
             rotation_of, extra_names=(), **fields):
     """Run the adjustment of one case and package its CaseResult."""
     names = list(names) + list(extra_names)
-    adj = gauss_helmert(terms, x0, obs, names=names, context=_context(case, items))
+    # the levelling (omega, phi) is stepped as a local increment: regular at phi = +-90 degrees too
+    level = names[:2] == ["omega", "phi"] and bool(terms) and all(t.name in LEVEL_FORMS for t in terms)
+    adj = gauss_helmert(terms, x0, obs, names=names, context=_context(case, items),
+                        rotation=(0, 1) if level else None)
     x, cov = adj.parameters, adj.covariance
     a_priori = obs.sigma is not None
     factor = 1.0 if a_priori else (adj.sigma0 if adj.redundancy > 0 else float("nan"))
@@ -282,6 +285,9 @@ def _adjust(case, equations, items, obs, terms, names, x0, determines, closed_fo
         sigma0=adj.sigma0, std_basis="a priori" if a_priori else "a posteriori",
         residuals=obs.residuals(adj.residuals), rotation=rotation_of(params), determines=determines,
         iterations=adj.iterations, conditions=adj.conditions, **fields)
+    if level and abs(abs(x[1]) - math.pi / 2) < 1e-3:
+        result.notes.append("phi = +-90 degrees: the model is levelled, but omega has no effect there (the "
+                            "levelling was stepped as R <- R(dtheta) R0); see the rotation")
     return result, adj
 
 

@@ -33,7 +33,7 @@ from .generated.sequential import absolute_control, absolute_control_increment
 from .rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
 
 __all__ = ["AdjustmentError", "NotDeterminedError", "Observations", "Chain", "Term", "assemble",
-           "independent_rows", "cofactor_of_conditions", "condition_blocks", "block_eigh", "Adjustment",
+           "independent_rows", "LEVEL_FORMS", "cofactor_of_conditions", "condition_blocks", "block_eigh", "Adjustment",
            "gauss_helmert"]
 
 
@@ -159,6 +159,25 @@ def _absolute_control_increment(orientation, model_point, control_point):
     return absolute_control_increment(at, model_point, control_point, R0)
 
 
+# The levelling conditions in (omega, phi), R = R_phi R_omega, and their local increment forms
+LEVEL_FORMS = {name: f"{name}_increment" for name in
+               ("vertical_planes_level", "horizontal_plane_level", "vertical_line_level", "horizontal_lines_level")}
+
+
+def _level_increment(name, orientation, *blocks):
+    """The increment form of a levelling condition called with its (omega, phi) arguments (dtheta = 0 about R0)."""
+    angles = np.asarray(orientation, dtype=float).reshape(-1, 2)
+    R0 = np.array([rotation_opk(w, p, 0.0) for w, p in angles]).reshape(np.shape(orientation)[:-1] + (9,))
+    return conditions.evaluate(LEVEL_FORMS[name], np.zeros(np.shape(orientation)), *blocks, R0)
+
+
+def _level_step(angles, d):
+    """(omega, phi) of R_phi(d_phi) R_omega(d_omega) R_phi(phi) R_omega(omega), read from its third row."""
+    R = apply_rotation_increment(rotation_opk(angles[0], angles[1], 0.0), [d[0], d[1], 0.0])
+    r3 = R[2]
+    return np.array([math.atan2(-r3[1], r3[2]), math.atan2(r3[0], math.hypot(r3[1], r3[2]))])
+
+
 class Term:
     """One generated condition function written for every instance of one control item.
 
@@ -184,8 +203,13 @@ class Term:
         return _evaluate_group([self], x, l, [transformed], rotation)[:4]
 
     def local(self, rotation):
-        """True when this Eq. (1) term takes omega, phi, kappa as a local increment (``rotation`` columns)."""
-        return (self.name == "absolute_control" and rotation is not None
+        """True when this term takes its rotation as a local increment: omega, phi, kappa of Eq. (1) in the
+        three ``rotation`` columns, or the levelling omega, phi in two."""
+        if rotation is None:
+            return False
+        if len(rotation) == 2:
+            return self.name in LEVEL_FORMS and self.blocks["orientation"][1] == [("x", c) for c in rotation]
+        return (self.name == "absolute_control"
                 and self.blocks["orientation"][1][1:4] == [("x", c) for c in rotation])
 
     def inputs(self, x, l, transformed=None, rotation=None):
@@ -221,7 +245,9 @@ class Term:
 def _generated(name, local, args):
     """(F, J) of a catalogue condition (Eq. (1) in its increment form when ``local``)."""
     with np.errstate(all="ignore"):       # degenerate geometry gives non-finite values, checked by the caller
-        return _absolute_control_increment(*args) if local else conditions.evaluate(name, *args)
+        if not local:
+            return conditions.evaluate(name, *args)
+        return _level_increment(name, *args) if name in LEVEL_FORMS else _absolute_control_increment(*args)
 
 
 def _evaluate_group(group, x, l, transformed, rotation):
@@ -382,7 +408,7 @@ def independent_rows(A, variances, tol=1e-9):
 
 
 def _step(x, cols, dx, local):
-    """x + dx; with ``local`` the rotation columns as R <- R(dtheta) R0, omega, phi, kappa read from R."""
+    """x + dx; with ``local`` the rotation columns as R <- R(dtheta) R0, the angles read back from R."""
     x = x.copy()
     if local is None:
         x[cols] += dx
@@ -390,9 +416,11 @@ def _step(x, cols, dx, local):
     step = np.zeros(len(x))
     step[cols] = dx
     rot = list(local)
-    R = apply_rotation_increment(rotation_opk(*x[rot]), step[rot])
+    if len(rot) == 2:
+        new = _level_step(x[rot], step[rot])
+    else:
+        new = np.array(opk_from_matrix(apply_rotation_increment(rotation_opk(*x[rot]), step[rot])))
     x[cols] += dx
-    new = np.array(opk_from_matrix(R))
     x[rot] = x[rot] - step[rot] + np.remainder(new - (x[rot] - step[rot]) + math.pi, 2 * math.pi) - math.pi
     return x
 
@@ -549,7 +577,8 @@ def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, co
     measure the fit of undetermined problems).  ``rows`` (bool mask over
     the assembled conditions) keeps some conditions only, e.g. to drop ones
     that repeat others.  ``rotation`` (three columns: omega, phi, kappa of
-    Eq. (1)) steps the rotation as a local increment, R <- R(dtheta) R0,
+    Eq. (1); or two: the levelling omega, phi of R_phi R_omega, Eq. (15)-(22))
+    steps the rotation as a local increment, R <- R(dtheta) R0,
     whose Jacobian has full rank at every attitude (also at phi = +-90
     degrees), when all three are estimated and nullity is 0; the
     covariance is then that of (omega, phi, kappa) at the solution, or of

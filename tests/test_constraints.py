@@ -505,9 +505,28 @@ SEQUENTIAL = {
 
 def test_every_sequential_condition_has_a_true_geometry():
     names = {c.name for c in CATALOGUE if c.family == "sequential"}
-    missing = sorted(names - set(SEQUENTIAL) - {"absolute_control", "absolute_control_increment",
-                                                 "scale_from_distance"})
+    increments = {f"{name}_increment" for name in SEQUENTIAL}      # checked against their base form below
+    missing = sorted(names - set(SEQUENTIAL) - increments - {"absolute_control", "absolute_control_increment",
+                                                              "scale_from_distance"})
     assert not missing, f"add a true geometry to tests/test_constraints.py for {missing}"
+
+
+@pytest.mark.parametrize("name", sorted(n for n in SEQUENTIAL if f"{n}_increment" in {c.name for c in CATALOGUE}))
+def test_level_increment_form_equals_its_base_form_at_dtheta_0(name, rng):
+    """R = R_phi(d_phi) R_omega(d_omega) R0 at d = 0 is R0: the increment form gives the base F (true geometry: 0)."""
+    n = entry(name).min_points + 2
+    model, orientation, extra = SEQUENTIAL[name](rng, n)
+    base, increment = conditions.function(name), conditions.function(f"{name}_increment")
+    blocks = [b.name for b in entry(name).blocks if b.role == "model_point"]
+    inst = conditions.instances(name, n)
+    points = [model[inst[:, k]] for k in range(len(blocks))]
+    for angles in (orientation, orientation + rng.uniform(-0.3, 0.3, 2)):
+        R0 = (rotation_phi(angles[1]) @ rotation_omega(angles[0])).reshape(9)
+        F, _ = base(angles, *points)
+        G, _ = increment(np.zeros(2), *points, R0)
+        assert np.allclose(F, G, atol=1e-12)
+    assert np.abs(increment(np.zeros(2), *points, (rotation_phi(orientation[1]) @ rotation_omega(orientation[0]))
+                            .reshape(9))[0]).max() < 1e-9
 
 
 def test_eq1_increment_form_holds_for_the_true_similarity_at_any_attitude(rng):

@@ -382,8 +382,16 @@ def _absolute_control_increment_at_gimbal_lock(a, rng, n):
     a["orientation"][:, 1:4] = TINY * rng.normal(size=(n, 3))
 
 
+def _level_increment_at_gimbal_lock(a, rng, n):
+    """R0 = R_phi R_omega exactly at phi = pi/2 (omega without effect there), increments 1e-3."""
+    a["attitude"] = np.array([rotation_opk(w, np.pi / 2, 0.0).reshape(9) for w in rng.uniform(-np.pi, np.pi, n)])
+    a["orientation"] = TINY * rng.normal(size=(n, 2))
+
+
 DEGENERATE = {
     "absolute_control_increment": _absolute_control_increment_at_gimbal_lock,
+    **{f"{name}_increment": _level_increment_at_gimbal_lock
+       for name in ("vertical_planes_level", "horizontal_plane_level", "vertical_line_level", "horizontal_lines_level")},
     "collinearity": _degenerate_collinearity,
     "collinearity_increment": _collinearity_increment_at_gimbal_lock,
     "observed_exterior_increment": _observed_exterior_near_gimbal_lock,

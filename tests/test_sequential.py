@@ -295,3 +295,29 @@ def test_plain_mean_std_accounts_for_distances_sharing_a_point():
         result = sq.scale_from_distances(model, items, weighted=False)
         z.append((result.parameters["s"] - model.true_parameters["s"]) / result.std["s"])
     assert 0.85 < np.std(z) < 1.15      # independent-ratio formula gave about 0.7
+
+
+LEVELLING_CASES = ("one_horizontal_plane", "one_vertical_line", "two_nonparallel_vertical_planes",
+                   "two_nonparallel_horizontal_lines")
+
+
+@pytest.mark.parametrize("name", LEVELLING_CASES)
+def test_levelling_at_any_attitude_including_phi_90(name):
+    """Eq. (15)-(22) level the model at 20 seeded random attitudes and exactly at phi = +-90 degrees."""
+    from photolib.rotation import opk_from_matrix, rotation_opk
+    base = case_scene(name, seed=2)
+    rng = np.random.default_rng(11)
+    attitudes = []
+    for _ in range(20):
+        Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        attitudes.append(opk_from_matrix(Q * np.sign(np.linalg.det(Q))))
+    attitudes += [(0.4, np.pi / 2, -1.0), (-2.0, -np.pi / 2, 0.3)]
+    for omega, phi, kappa in attitudes:
+        p = {"s": 1.2, "omega": omega, "phi": phi, "kappa": kappa, "Cx": 0.0, "Cy": 0.0, "Cz": 0.0}
+        m = stereo_model(2, scene=base.scene, items=base.items, parameters=p)
+        r = sq.solve_case(name, m)
+        level = rotation_opk(r.parameters["omega"], r.parameters["phi"], 0.0)[2]      # the model's vertical
+        truth = rotation_opk(omega, phi, kappa)[2]
+        assert min(np.abs(level - truth).max(), np.abs(level + truth).max()) < 1e-9, (name, phi)
+        if abs(abs(phi) - np.pi / 2) < 1e-12:
+            assert any("phi = +-90" in note for note in r.notes)

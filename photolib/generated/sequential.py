@@ -128,6 +128,26 @@ SPECS = {'absolute_control': {'eq': '1',
                            'generated': 'photolib.generated.sequential.vertical_planes_level',
                            'note': '',
                            'printed': ''},
+ 'vertical_planes_level_increment': {'eq': '15-17',
+                                     'name': 'vertical_planes_level_increment',
+                                     'kind': 'sequential',
+                                     'title': 'several vertical planes: omega and phi, as a local '
+                                              'increment about R0 (any attitude)',
+                                     'rows': 1,
+                                     'rank_per_instance': 1,
+                                     'blocks': [('orientation', 'orientation', 2),
+                                                ('model_1', 'model_point', 3),
+                                                ('model_2', 'model_point', 3),
+                                                ('model_i', 'model_point', 3),
+                                                ('attitude', 'constant', 9)],
+                                     'shared': 2,
+                                     'repeat': True,
+                                     'min_points': 3,
+                                     'count': 'n_k - 2 per plane with n_k >= 3 points; needs two '
+                                              'non-parallel planes',
+                                     'generated': 'photolib.generated.sequential.vertical_planes_level_increment',
+                                     'note': '',
+                                     'printed': ''},
  'horizontal_plane_level': {'eq': '18-19',
                             'name': 'horizontal_plane_level',
                             'kind': 'sequential',
@@ -144,6 +164,24 @@ SPECS = {'absolute_control': {'eq': '1',
                             'generated': 'photolib.generated.sequential.horizontal_plane_level',
                             'note': '',
                             'printed': ''},
+ 'horizontal_plane_level_increment': {'eq': '18-19',
+                                      'name': 'horizontal_plane_level_increment',
+                                      'kind': 'sequential',
+                                      'title': 'horizontal plane(s): omega and phi, as a local '
+                                               'increment about R0 (any attitude)',
+                                      'rows': 1,
+                                      'rank_per_instance': 1,
+                                      'blocks': [('orientation', 'orientation', 2),
+                                                 ('model_1', 'model_point', 3),
+                                                 ('model_i', 'model_point', 3),
+                                                 ('attitude', 'constant', 9)],
+                                      'shared': 1,
+                                      'repeat': True,
+                                      'min_points': 3,
+                                      'count': 'n - 1 per plane, n >= 3 points',
+                                      'generated': 'photolib.generated.sequential.horizontal_plane_level_increment',
+                                      'note': '',
+                                      'printed': ''},
  'vertical_line_level': {'eq': '20-21',
                          'name': 'vertical_line_level',
                          'kind': 'sequential',
@@ -160,6 +198,24 @@ SPECS = {'absolute_control': {'eq': '1',
                          'generated': 'photolib.generated.sequential.vertical_line_level',
                          'note': '',
                          'printed': ''},
+ 'vertical_line_level_increment': {'eq': '20-21',
+                                   'name': 'vertical_line_level_increment',
+                                   'kind': 'sequential',
+                                   'title': 'vertical line(s): omega and phi, as a local increment '
+                                            'about R0 (any attitude)',
+                                   'rows': 2,
+                                   'rank_per_instance': 2,
+                                   'blocks': [('orientation', 'orientation', 2),
+                                              ('model_1', 'model_point', 3),
+                                              ('model_i', 'model_point', 3),
+                                              ('attitude', 'constant', 9)],
+                                   'shared': 1,
+                                   'repeat': True,
+                                   'min_points': 2,
+                                   'count': '2(n - 1) per line, n >= 2 points',
+                                   'generated': 'photolib.generated.sequential.vertical_line_level_increment',
+                                   'note': '',
+                                   'printed': ''},
  'horizontal_line_single_rotation': {'eq': '22',
                                      'name': 'horizontal_line_single_rotation',
                                      'kind': 'sequential',
@@ -194,6 +250,26 @@ SPECS = {'absolute_control': {'eq': '1',
                             'generated': 'photolib.generated.sequential.horizontal_lines_level',
                             'note': '',
                             'printed': ''},
+ 'horizontal_lines_level_increment': {'eq': '22',
+                                      'name': 'horizontal_lines_level_increment',
+                                      'kind': 'sequential',
+                                      'title': 'two or more non-parallel horizontal lines: omega '
+                                               'and phi, as a local increment about R0 (any '
+                                               'attitude)',
+                                      'rows': 1,
+                                      'rank_per_instance': 1,
+                                      'blocks': [('orientation', 'orientation', 2),
+                                                 ('model_1', 'model_point', 3),
+                                                 ('model_i', 'model_point', 3),
+                                                 ('attitude', 'constant', 9)],
+                                      'shared': 1,
+                                      'repeat': True,
+                                      'min_points': 2,
+                                      'count': 'n - 1 per line, n >= 2 points; needs two '
+                                               'non-parallel lines',
+                                      'generated': 'photolib.generated.sequential.horizontal_lines_level_increment',
+                                      'note': '',
+                                      'printed': ''},
  'azimuth_side_along_Y': {'eq': '23-25',
                           'name': 'azimuth_side_along_Y',
                           'kind': 'sequential',
@@ -814,6 +890,134 @@ def vertical_planes_level(orientation, model_1, model_2, model_i):
     return F, J
 
 
+def vertical_planes_level_increment(orientation, model_1, model_2, model_i, attitude):
+    """Eq. (15-17): several vertical planes: omega and phi, as a local increment about R0 (any
+    attitude).
+
+    vertical_planes_level with R = R_phi(d_phi) R_omega(d_omega) R0, R0 = R_phi(phi)
+    R_omega(omega) the current levelling (r_11 .. r_33 row by row), linearized at d_omega =
+    d_phi = 0: the rotations about the object X and Y axes move the vertical at every
+    attitude, where omega has no effect at phi = +-90 degrees. The conditions do not depend
+    on a rotation about the vertical, so omega, phi are read back from the third row of R
+    after each step.
+
+    Blocks: orientation (orientation) = (d_omega, d_phi); model_1 (model_point) = (X_1, Y_1,
+    Z_1); model_2 (model_point) = (X_2, Y_2, Z_2); model_i (model_point) = (X_i, Y_i, Z_i);
+    attitude (constant) = (r_11, r_12, r_13, r_21, r_22, r_23, r_31, r_32, r_33).
+    Independent conditions: n_k - 2 per plane with n_k >= 3 points; needs two non-parallel
+    planes.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = ((-X_1 + X_i)*(r_21*cos(d_omega) + r_31*sin(d_omega)) + (-Y_1 +
+        Y_i)*(r_22*cos(d_omega) + r_32*sin(d_omega)) + (-Z_1 + Z_i)*(r_23*cos(d_omega) +
+        r_33*sin(d_omega)))*((-X_2 + X_i)*(r_11*cos(d_phi) + r_21*sin(d_omega)*sin(d_phi) -
+        r_31*sin(d_phi)*cos(d_omega)) + (-Y_2 + Y_i)*(r_12*cos(d_phi) +
+        r_22*sin(d_omega)*sin(d_phi) - r_32*sin(d_phi)*cos(d_omega)) + (-Z_2 +
+        Z_i)*(r_13*cos(d_phi) + r_23*sin(d_omega)*sin(d_phi) -
+        r_33*sin(d_phi)*cos(d_omega))) - ((-X_1 + X_i)*(r_11*cos(d_phi) +
+        r_21*sin(d_omega)*sin(d_phi) - r_31*sin(d_phi)*cos(d_omega)) + (-Y_1 +
+        Y_i)*(r_12*cos(d_phi) + r_22*sin(d_omega)*sin(d_phi) - r_32*sin(d_phi)*cos(d_omega))
+        + (-Z_1 + Z_i)*(r_13*cos(d_phi) + r_23*sin(d_omega)*sin(d_phi) -
+        r_33*sin(d_phi)*cos(d_omega)))*((-X_2 + X_i)*(r_21*cos(d_omega) + r_31*sin(d_omega))
+        + (-Y_2 + Y_i)*(r_22*cos(d_omega) + r_32*sin(d_omega)) + (-Z_2 +
+        Z_i)*(r_23*cos(d_omega) + r_33*sin(d_omega)))
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    orientation = np.asarray(orientation, dtype=float)
+    model_1 = np.asarray(model_1, dtype=float)
+    model_2 = np.asarray(model_2, dtype=float)
+    model_i = np.asarray(model_i, dtype=float)
+    attitude = np.asarray(attitude, dtype=float)
+    d_omega = orientation[..., 0]
+    d_phi = orientation[..., 1]
+    X_1 = model_1[..., 0]
+    Y_1 = model_1[..., 1]
+    Z_1 = model_1[..., 2]
+    X_2 = model_2[..., 0]
+    Y_2 = model_2[..., 1]
+    Z_2 = model_2[..., 2]
+    X_i = model_i[..., 0]
+    Y_i = model_i[..., 1]
+    Z_i = model_i[..., 2]
+    r_11 = attitude[..., 0]
+    r_12 = attitude[..., 1]
+    r_13 = attitude[..., 2]
+    r_21 = attitude[..., 3]
+    r_22 = attitude[..., 4]
+    r_23 = attitude[..., 5]
+    r_31 = attitude[..., 6]
+    r_32 = attitude[..., 7]
+    r_33 = attitude[..., 8]
+    shape = np.broadcast_shapes(orientation.shape[:-1], model_1.shape[:-1], model_2.shape[:-1], model_i.shape[:-1], attitude.shape[:-1])
+    t0 = -X_i
+    t1 = X_1 + t0
+    t2 = np.cos(d_omega)
+    t3 = np.sin(d_omega)
+    t4 = r_21*t2 + r_31*t3
+    t5 = -Y_i
+    t6 = Y_1 + t5
+    t7 = r_22*t2 + r_32*t3
+    t8 = -Z_i
+    t9 = Z_1 + t8
+    t10 = r_23*t2 + r_33*t3
+    t11 = t1*t4 + t10*t9 + t6*t7
+    t12 = X_2 + t0
+    t13 = np.cos(d_phi)
+    t14 = np.sin(d_phi)
+    t15 = r_21*t3
+    t16 = r_31*t2
+    t17 = r_11*t13 + t14*t15 - t14*t16
+    t18 = Y_2 + t5
+    t19 = r_22*t3
+    t20 = r_32*t2
+    t21 = r_12*t13 + t14*t19 - t14*t20
+    t22 = Z_2 + t8
+    t23 = r_23*t3
+    t24 = r_33*t2
+    t25 = r_13*t13 + t14*t23 - t14*t24
+    t26 = t12*t17 + t18*t21 + t22*t25
+    t27 = t10*t22 + t12*t4 + t18*t7
+    t28 = t1*t17 + t21*t6 + t25*t9
+    t29 = t15 - t16
+    t30 = t19 - t20
+    t31 = t23 - t24
+    t32 = r_11*t14 - t13*t15 + t13*t16
+    t33 = r_12*t14 - t13*t19 + t13*t20
+    t34 = r_13*t14 - t13*t23 + t13*t24
+    t35 = t17*t27
+    t36 = t26*t4
+    t37 = t21*t27
+    t38 = t26*t7
+    t39 = t25*t27
+    t40 = t10*t26
+    t41 = -t11*t17 + t28*t4
+    t42 = -t11*t21 + t28*t7
+    t43 = t10*t28 - t11*t25
+    F = np.empty(shape + (1,))
+    F[..., 0] = t11*t26 - t27*t28
+    J = {}
+    J['orientation'] = np.zeros(shape + (1, 2))
+    J['orientation'][..., 0, 0] = -t26*(t1*t29 + t30*t6 + t31*t9) + t28*(t12*t29 + t18*t30 + t22*t31)
+    J['orientation'][..., 0, 1] = -t11*(t12*t32 + t18*t33 + t22*t34) + t27*(t1*t32 + t33*t6 + t34*t9)
+    J['model_1'] = np.zeros(shape + (1, 3))
+    J['model_1'][..., 0, 0] = -t35 + t36
+    J['model_1'][..., 0, 1] = -t37 + t38
+    J['model_1'][..., 0, 2] = -t39 + t40
+    J['model_2'] = np.zeros(shape + (1, 3))
+    J['model_2'][..., 0, 0] = -t41
+    J['model_2'][..., 0, 1] = -t42
+    J['model_2'][..., 0, 2] = -t43
+    J['model_i'] = np.zeros(shape + (1, 3))
+    J['model_i'][..., 0, 0] = t35 - t36 + t41
+    J['model_i'][..., 0, 1] = t37 - t38 + t42
+    J['model_i'][..., 0, 2] = t39 - t40 + t43
+    return F, J
+
+
 def horizontal_plane_level(orientation, model_1, model_i):
     """Eq. (18-19): horizontal plane(s): omega and phi.
 
@@ -868,6 +1072,86 @@ def horizontal_plane_level(orientation, model_1, model_i):
     J['model_i'][..., 0, 0] = t0
     J['model_i'][..., 0, 1] = -t8
     J['model_i'][..., 0, 2] = t5
+    return F, J
+
+
+def horizontal_plane_level_increment(orientation, model_1, model_i, attitude):
+    """Eq. (18-19): horizontal plane(s): omega and phi, as a local increment about R0 (any
+    attitude).
+
+    horizontal_plane_level with R = R_phi(d_phi) R_omega(d_omega) R0, R0 = R_phi(phi)
+    R_omega(omega) the current levelling (r_11 .. r_33 row by row), linearized at d_omega =
+    d_phi = 0: the rotations about the object X and Y axes move the vertical at every
+    attitude, where omega has no effect at phi = +-90 degrees. The conditions do not depend
+    on a rotation about the vertical, so omega, phi are read back from the third row of R
+    after each step.
+
+    Blocks: orientation (orientation) = (d_omega, d_phi); model_1 (model_point) = (X_1, Y_1,
+    Z_1); model_i (model_point) = (X_i, Y_i, Z_i); attitude (constant) = (r_11, r_12, r_13,
+    r_21, r_22, r_23, r_31, r_32, r_33).
+    Independent conditions: n - 1 per plane, n >= 3 points.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = (-X_1 + X_i)*(r_11*sin(d_phi) - r_21*sin(d_omega)*cos(d_phi) +
+        r_31*cos(d_omega)*cos(d_phi)) + (-Y_1 + Y_i)*(r_12*sin(d_phi) -
+        r_22*sin(d_omega)*cos(d_phi) + r_32*cos(d_omega)*cos(d_phi)) + (-Z_1 +
+        Z_i)*(r_13*sin(d_phi) - r_23*sin(d_omega)*cos(d_phi) + r_33*cos(d_omega)*cos(d_phi))
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    orientation = np.asarray(orientation, dtype=float)
+    model_1 = np.asarray(model_1, dtype=float)
+    model_i = np.asarray(model_i, dtype=float)
+    attitude = np.asarray(attitude, dtype=float)
+    d_omega = orientation[..., 0]
+    d_phi = orientation[..., 1]
+    X_1 = model_1[..., 0]
+    Y_1 = model_1[..., 1]
+    Z_1 = model_1[..., 2]
+    X_i = model_i[..., 0]
+    Y_i = model_i[..., 1]
+    Z_i = model_i[..., 2]
+    r_11 = attitude[..., 0]
+    r_12 = attitude[..., 1]
+    r_13 = attitude[..., 2]
+    r_21 = attitude[..., 3]
+    r_22 = attitude[..., 4]
+    r_23 = attitude[..., 5]
+    r_31 = attitude[..., 6]
+    r_32 = attitude[..., 7]
+    r_33 = attitude[..., 8]
+    shape = np.broadcast_shapes(orientation.shape[:-1], model_1.shape[:-1], model_i.shape[:-1], attitude.shape[:-1])
+    t0 = X_1 - X_i
+    t1 = np.sin(d_phi)
+    t2 = np.cos(d_omega)
+    t3 = np.cos(d_phi)
+    t4 = t2*t3
+    t5 = np.sin(d_omega)
+    t6 = t3*t5
+    t7 = r_11*t1 - r_21*t6 + r_31*t4
+    t8 = Y_1 - Y_i
+    t9 = r_12*t1 - r_22*t6 + r_32*t4
+    t10 = Z_1 - Z_i
+    t11 = r_13*t1 - r_23*t6 + r_33*t4
+    t12 = t1*t5
+    t13 = t1*t2
+    F = np.empty(shape + (1,))
+    F[..., 0] = -t0*t7 - t10*t11 - t8*t9
+    J = {}
+    J['orientation'] = np.zeros(shape + (1, 2))
+    J['orientation'][..., 0, 0] = t3*(t0*(r_21*t2 + r_31*t5) + t10*(r_23*t2 + r_33*t5) + t8*(r_22*t2 + r_32*t5))
+    J['orientation'][..., 0, 1] = -t0*(r_11*t3 + r_21*t12 - r_31*t13) - t10*(r_13*t3 + r_23*t12 - r_33*t13) - t8*(r_12*t3 + r_22*t12 - r_32*t13)
+    J['model_1'] = np.zeros(shape + (1, 3))
+    J['model_1'][..., 0, 0] = -t7
+    J['model_1'][..., 0, 1] = -t9
+    J['model_1'][..., 0, 2] = -t11
+    J['model_i'] = np.zeros(shape + (1, 3))
+    J['model_i'][..., 0, 0] = t7
+    J['model_i'][..., 0, 1] = t9
+    J['model_i'][..., 0, 2] = t11
     return F, J
 
 
@@ -934,6 +1218,103 @@ def vertical_line_level(orientation, model_1, model_i):
     J['model_i'][..., 0, 2] = -t11
     J['model_i'][..., 1, 1] = t6
     J['model_i'][..., 1, 2] = t3
+    return F, J
+
+
+def vertical_line_level_increment(orientation, model_1, model_i, attitude):
+    """Eq. (20-21): vertical line(s): omega and phi, as a local increment about R0 (any
+    attitude).
+
+    vertical_line_level with R = R_phi(d_phi) R_omega(d_omega) R0, R0 = R_phi(phi)
+    R_omega(omega) the current levelling (r_11 .. r_33 row by row), linearized at d_omega =
+    d_phi = 0: the rotations about the object X and Y axes move the vertical at every
+    attitude, where omega has no effect at phi = +-90 degrees. The conditions do not depend
+    on a rotation about the vertical, so omega, phi are read back from the third row of R
+    after each step.
+
+    Blocks: orientation (orientation) = (d_omega, d_phi); model_1 (model_point) = (X_1, Y_1,
+    Z_1); model_i (model_point) = (X_i, Y_i, Z_i); attitude (constant) = (r_11, r_12, r_13,
+    r_21, r_22, r_23, r_31, r_32, r_33).
+    Independent conditions: 2(n - 1) per line, n >= 2 points.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = (-X_1 + X_i)*(r_11*cos(d_phi) + r_21*sin(d_omega)*sin(d_phi) -
+        r_31*sin(d_phi)*cos(d_omega)) + (-Y_1 + Y_i)*(r_12*cos(d_phi) +
+        r_22*sin(d_omega)*sin(d_phi) - r_32*sin(d_phi)*cos(d_omega)) + (-Z_1 +
+        Z_i)*(r_13*cos(d_phi) + r_23*sin(d_omega)*sin(d_phi) - r_33*sin(d_phi)*cos(d_omega))
+        F[1] = (-X_1 + X_i)*(r_21*cos(d_omega) + r_31*sin(d_omega)) + (-Y_1 +
+        Y_i)*(r_22*cos(d_omega) + r_32*sin(d_omega)) + (-Z_1 + Z_i)*(r_23*cos(d_omega) +
+        r_33*sin(d_omega))
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    orientation = np.asarray(orientation, dtype=float)
+    model_1 = np.asarray(model_1, dtype=float)
+    model_i = np.asarray(model_i, dtype=float)
+    attitude = np.asarray(attitude, dtype=float)
+    d_omega = orientation[..., 0]
+    d_phi = orientation[..., 1]
+    X_1 = model_1[..., 0]
+    Y_1 = model_1[..., 1]
+    Z_1 = model_1[..., 2]
+    X_i = model_i[..., 0]
+    Y_i = model_i[..., 1]
+    Z_i = model_i[..., 2]
+    r_11 = attitude[..., 0]
+    r_12 = attitude[..., 1]
+    r_13 = attitude[..., 2]
+    r_21 = attitude[..., 3]
+    r_22 = attitude[..., 4]
+    r_23 = attitude[..., 5]
+    r_31 = attitude[..., 6]
+    r_32 = attitude[..., 7]
+    r_33 = attitude[..., 8]
+    shape = np.broadcast_shapes(orientation.shape[:-1], model_1.shape[:-1], model_i.shape[:-1], attitude.shape[:-1])
+    t0 = X_1 - X_i
+    t1 = np.cos(d_phi)
+    t2 = np.sin(d_phi)
+    t3 = np.sin(d_omega)
+    t4 = r_21*t3
+    t5 = np.cos(d_omega)
+    t6 = r_31*t5
+    t7 = r_11*t1 + t2*t4 - t2*t6
+    t8 = Y_1 - Y_i
+    t9 = r_22*t3
+    t10 = r_32*t5
+    t11 = r_12*t1 - t10*t2 + t2*t9
+    t12 = Z_1 - Z_i
+    t13 = r_23*t3
+    t14 = r_33*t5
+    t15 = r_13*t1 + t13*t2 - t14*t2
+    t16 = r_21*t5 + r_31*t3
+    t17 = r_22*t5 + r_32*t3
+    t18 = r_23*t5 + r_33*t3
+    t19 = t0*t16 + t12*t18 + t17*t8
+    F = np.empty(shape + (2,))
+    F[..., 0] = -t0*t7 - t11*t8 - t12*t15
+    F[..., 1] = -t19
+    J = {}
+    J['orientation'] = np.zeros(shape + (2, 2))
+    J['orientation'][..., 0, 0] = -t19*t2
+    J['orientation'][..., 0, 1] = t0*(r_11*t2 - t1*t4 + t1*t6) + t12*(r_13*t2 - t1*t13 + t1*t14) + t8*(r_12*t2 + t1*t10 - t1*t9)
+    J['orientation'][..., 1, 0] = t0*(t4 - t6) + t12*(t13 - t14) + t8*(-t10 + t9)
+    J['model_1'] = np.zeros(shape + (2, 3))
+    J['model_1'][..., 0, 0] = -t7
+    J['model_1'][..., 0, 1] = -t11
+    J['model_1'][..., 0, 2] = -t15
+    J['model_1'][..., 1, 0] = -t16
+    J['model_1'][..., 1, 1] = -t17
+    J['model_1'][..., 1, 2] = -t18
+    J['model_i'] = np.zeros(shape + (2, 3))
+    J['model_i'][..., 0, 0] = t7
+    J['model_i'][..., 0, 1] = t11
+    J['model_i'][..., 0, 2] = t15
+    J['model_i'][..., 1, 0] = t16
+    J['model_i'][..., 1, 1] = t17
+    J['model_i'][..., 1, 2] = t18
     return F, J
 
 
@@ -1050,6 +1431,86 @@ def horizontal_lines_level(orientation, model_1, model_i):
     J['model_i'][..., 0, 0] = t0
     J['model_i'][..., 0, 1] = -t8
     J['model_i'][..., 0, 2] = t5
+    return F, J
+
+
+def horizontal_lines_level_increment(orientation, model_1, model_i, attitude):
+    """Eq. (22): two or more non-parallel horizontal lines: omega and phi, as a local increment
+    about R0 (any attitude).
+
+    horizontal_lines_level with R = R_phi(d_phi) R_omega(d_omega) R0, R0 = R_phi(phi)
+    R_omega(omega) the current levelling (r_11 .. r_33 row by row), linearized at d_omega =
+    d_phi = 0: the rotations about the object X and Y axes move the vertical at every
+    attitude, where omega has no effect at phi = +-90 degrees. The conditions do not depend
+    on a rotation about the vertical, so omega, phi are read back from the third row of R
+    after each step.
+
+    Blocks: orientation (orientation) = (d_omega, d_phi); model_1 (model_point) = (X_1, Y_1,
+    Z_1); model_i (model_point) = (X_i, Y_i, Z_i); attitude (constant) = (r_11, r_12, r_13,
+    r_21, r_22, r_23, r_31, r_32, r_33).
+    Independent conditions: n - 1 per line, n >= 2 points; needs two non-parallel lines.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = (-X_1 + X_i)*(r_11*sin(d_phi) - r_21*sin(d_omega)*cos(d_phi) +
+        r_31*cos(d_omega)*cos(d_phi)) + (-Y_1 + Y_i)*(r_12*sin(d_phi) -
+        r_22*sin(d_omega)*cos(d_phi) + r_32*cos(d_omega)*cos(d_phi)) + (-Z_1 +
+        Z_i)*(r_13*sin(d_phi) - r_23*sin(d_omega)*cos(d_phi) + r_33*cos(d_omega)*cos(d_phi))
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    orientation = np.asarray(orientation, dtype=float)
+    model_1 = np.asarray(model_1, dtype=float)
+    model_i = np.asarray(model_i, dtype=float)
+    attitude = np.asarray(attitude, dtype=float)
+    d_omega = orientation[..., 0]
+    d_phi = orientation[..., 1]
+    X_1 = model_1[..., 0]
+    Y_1 = model_1[..., 1]
+    Z_1 = model_1[..., 2]
+    X_i = model_i[..., 0]
+    Y_i = model_i[..., 1]
+    Z_i = model_i[..., 2]
+    r_11 = attitude[..., 0]
+    r_12 = attitude[..., 1]
+    r_13 = attitude[..., 2]
+    r_21 = attitude[..., 3]
+    r_22 = attitude[..., 4]
+    r_23 = attitude[..., 5]
+    r_31 = attitude[..., 6]
+    r_32 = attitude[..., 7]
+    r_33 = attitude[..., 8]
+    shape = np.broadcast_shapes(orientation.shape[:-1], model_1.shape[:-1], model_i.shape[:-1], attitude.shape[:-1])
+    t0 = X_1 - X_i
+    t1 = np.sin(d_phi)
+    t2 = np.cos(d_omega)
+    t3 = np.cos(d_phi)
+    t4 = t2*t3
+    t5 = np.sin(d_omega)
+    t6 = t3*t5
+    t7 = r_11*t1 - r_21*t6 + r_31*t4
+    t8 = Y_1 - Y_i
+    t9 = r_12*t1 - r_22*t6 + r_32*t4
+    t10 = Z_1 - Z_i
+    t11 = r_13*t1 - r_23*t6 + r_33*t4
+    t12 = t1*t5
+    t13 = t1*t2
+    F = np.empty(shape + (1,))
+    F[..., 0] = -t0*t7 - t10*t11 - t8*t9
+    J = {}
+    J['orientation'] = np.zeros(shape + (1, 2))
+    J['orientation'][..., 0, 0] = t3*(t0*(r_21*t2 + r_31*t5) + t10*(r_23*t2 + r_33*t5) + t8*(r_22*t2 + r_32*t5))
+    J['orientation'][..., 0, 1] = -t0*(r_11*t3 + r_21*t12 - r_31*t13) - t10*(r_13*t3 + r_23*t12 - r_33*t13) - t8*(r_12*t3 + r_22*t12 - r_32*t13)
+    J['model_1'] = np.zeros(shape + (1, 3))
+    J['model_1'][..., 0, 0] = -t7
+    J['model_1'][..., 0, 1] = -t9
+    J['model_1'][..., 0, 2] = -t11
+    J['model_i'] = np.zeros(shape + (1, 3))
+    J['model_i'][..., 0, 0] = t7
+    J['model_i'][..., 0, 1] = t9
+    J['model_i'][..., 0, 2] = t11
     return F, J
 
 

@@ -119,12 +119,25 @@ def _vertical_plane_parallel(eq, name, axis):
 
 
 def _level(eq, name, title, rows, blocks, count, independent, min_points, shared, doc):
+    """The levelling condition in (omega, phi), R = R_phi R_omega, and its local increment form."""
     R = R_phi(phi) * R_omega(omega)
-    return Condition(
+    d_omega, d_phi = sp.symbols("d_omega d_phi", real=True)
+    increment = R_increment(d_omega, d_phi, 0) * sp.Matrix(3, 3, attitude.symbols)
+    return [Condition(
         eq=eq, name=name, family="sequential", kind="sequential", title=title,
         blocks=[_angles(omega, phi), *blocks], expression=rows(R),
         count=count, independent=independent, min_points=min_points,
-        shared=shared, repeat=True, doc=doc)
+        shared=shared, repeat=True, doc=doc), Condition(
+        eq=eq, name=f"{name}_increment", family="sequential", kind="sequential",
+        title=f"{title}, as a local increment about R0 (any attitude)",
+        blocks=[_angles(d_omega, d_phi), *blocks, attitude], expression=rows(increment),
+        count=count, independent=independent, min_points=min_points, shared=shared, repeat=True,
+        doc=(f"{name} with R = R_phi(d_phi) R_omega(d_omega) R0, R0 = R_phi(phi) R_omega(omega) the current "
+             "levelling (r_11 .. r_33 row by row), linearized at d_omega = d_phi = 0: the rotations about "
+             "the object X and Y axes move the vertical at every attitude, where omega has no effect "
+             "at phi = +-90 degrees. The conditions do not depend on a rotation about the vertical, so "
+             "omega, phi are read back from the third row of R after each step.")),
+    ]
 
 
 def _vertical_planes_level():
@@ -204,7 +217,7 @@ CONDITIONS = [
     _absolute_control(), _absolute_control_increment(), _scale_from_distance(), _vertical_plane_trace(),
     _vertical_plane_parallel("13-14", "vertical_plane_parallel_XZ", "XZ"),
     _vertical_plane_parallel("14", "vertical_plane_parallel_YZ", "YZ"),
-    _vertical_planes_level(), _horizontal_plane_level(), _vertical_line_level(),
-    _horizontal_line_single_rotation(), _horizontal_lines_level(),
+    *_vertical_planes_level(), *_horizontal_plane_level(), *_vertical_line_level(),
+    _horizontal_line_single_rotation(), *_horizontal_lines_level(),
     _azimuth("Y"), _azimuth("X"),
 ]
