@@ -30,11 +30,12 @@ import numpy as np
 from . import conditions
 from .control import ControlError
 from .generated.sequential import absolute_control, absolute_control_increment
-from .rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
+from .sequential_increments import (LEVEL_FORMS, absolute_control_at_increment, at_increment, level_at_increment,
+                                    rotation_step)
 
 __all__ = ["AdjustmentError", "NotDeterminedError", "Observations", "Chain", "Term", "assemble",
-           "independent_rows", "LEVEL_FORMS", "cofactor_of_conditions", "condition_blocks", "block_eigh", "Adjustment",
-           "gauss_helmert"]
+           "independent_rows", "LEVEL_FORMS", "cofactor_of_conditions", "condition_blocks", "block_eigh",
+           "Adjustment", "gauss_helmert"]
 
 
 class AdjustmentError(ControlError):
@@ -134,7 +135,7 @@ class Chain:
         with respect to the local increment dtheta of R(dtheta) R0 at dtheta = 0 (any attitude)."""
         orientation = self.orientation(x)
         if self.local(rotation):
-            at, R0 = _at_increment(orientation)
+            at, R0 = at_increment(orientation)
             F, J = absolute_control_increment(at, model, np.zeros(3), R0)
         else:
             F, J = absolute_control(orientation, model, np.zeros(3))
@@ -143,39 +144,6 @@ class Chain:
             if kind == "x":
                 dX_dx[..., c] += J["orientation"][..., k]
         return F, dX_dx, J["model_point"]
-
-
-def _at_increment(orientation):
-    """(orientation with dtheta = 0, R0 row by row) of Eq. (1) in increment form; orientation (..., 7)."""
-    at = np.array(orientation, dtype=float)
-    R0 = np.array([rotation_opk(*o) for o in at[..., 1:4].reshape(-1, 3)]).reshape(at.shape[:-1] + (9,))
-    at[..., 1:4] = 0.0
-    return at, R0
-
-
-def _absolute_control_increment(orientation, model_point, control_point):
-    """absolute_control_increment called with absolute_control's arguments (dtheta = 0 about R0)."""
-    at, R0 = _at_increment(orientation)
-    return absolute_control_increment(at, model_point, control_point, R0)
-
-
-# The levelling conditions in (omega, phi), R = R_phi R_omega, and their local increment forms
-LEVEL_FORMS = {name: f"{name}_increment" for name in
-               ("vertical_planes_level", "horizontal_plane_level", "vertical_line_level", "horizontal_lines_level")}
-
-
-def _level_increment(name, orientation, *blocks):
-    """The increment form of a levelling condition called with its (omega, phi) arguments (dtheta = 0 about R0)."""
-    angles = np.asarray(orientation, dtype=float).reshape(-1, 2)
-    R0 = np.array([rotation_opk(w, p, 0.0) for w, p in angles]).reshape(np.shape(orientation)[:-1] + (9,))
-    return conditions.evaluate(LEVEL_FORMS[name], np.zeros(np.shape(orientation)), *blocks, R0)
-
-
-def _level_step(angles, d):
-    """(omega, phi) of R_phi(d_phi) R_omega(d_omega) R_phi(phi) R_omega(omega), read from its third row."""
-    R = apply_rotation_increment(rotation_opk(angles[0], angles[1], 0.0), [d[0], d[1], 0.0])
-    r3 = R[2]
-    return np.array([math.atan2(-r3[1], r3[2]), math.atan2(r3[0], math.hypot(r3[1], r3[2]))])
 
 
 class Term:
@@ -247,7 +215,7 @@ def _generated(name, local, args):
     with np.errstate(all="ignore"):       # degenerate geometry gives non-finite values, checked by the caller
         if not local:
             return conditions.evaluate(name, *args)
-        return _level_increment(name, *args) if name in LEVEL_FORMS else _absolute_control_increment(*args)
+        return level_at_increment(name, *args) if name in LEVEL_FORMS else absolute_control_at_increment(*args)
 
 
 def _evaluate_group(group, x, l, transformed, rotation):
@@ -405,24 +373,6 @@ def independent_rows(A, variances, tol=1e-9):
             basis.append(rest / np.linalg.norm(rest))
             keep[r] = True
     return keep
-
-
-def _step(x, cols, dx, local):
-    """x + dx; with ``local`` the rotation columns as R <- R(dtheta) R0, the angles read back from R."""
-    x = x.copy()
-    if local is None:
-        x[cols] += dx
-        return x
-    step = np.zeros(len(x))
-    step[cols] = dx
-    rot = list(local)
-    if len(rot) == 2:
-        new = _level_step(x[rot], step[rot])
-    else:
-        new = np.array(opk_from_matrix(apply_rotation_increment(rotation_opk(*x[rot]), step[rot])))
-    x[cols] += dx
-    x[rot] = x[rot] - step[rot] + np.remainder(new - (x[rot] - step[rot]) + math.pi, 2 * math.pi) - math.pi
-    return x
 
 
 def _euler_covariance(terms, x, l, q, rows, cols, names, context, fallback):
@@ -610,7 +560,7 @@ def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, co
         dx, Qxx, cond = _solve_normal(N, -Bs.T @ Mi @ w, nullity, [names[c] for c in cols], context)
         k = -Mi @ (Bs @ dx + w)
         v_new = q * (A.T @ k)
-        x = _step(x, cols, dx, local)
+        x = rotation_step(x, cols, dx, local)
         change = np.max(np.abs(dx) / (1.0 + np.abs(x[cols])), initial=0.0)
         dv = np.max(np.abs(v_new - v), initial=0.0) / (1.0 + np.max(np.abs(l), initial=0.0))
         v = v_new

@@ -390,8 +390,8 @@ def _level_increment_at_gimbal_lock(a, rng, n):
 
 DEGENERATE = {
     "absolute_control_increment": _absolute_control_increment_at_gimbal_lock,
-    **{f"{name}_increment": _level_increment_at_gimbal_lock
-       for name in ("vertical_planes_level", "horizontal_plane_level", "vertical_line_level", "horizontal_lines_level")},
+    **{f"{name}_increment": _level_increment_at_gimbal_lock for name in
+       ("vertical_planes_level", "horizontal_plane_level", "vertical_line_level", "horizontal_lines_level")},
     "collinearity": _degenerate_collinearity,
     "collinearity_increment": _collinearity_increment_at_gimbal_lock,
     "observed_exterior_increment": _observed_exterior_near_gimbal_lock,
