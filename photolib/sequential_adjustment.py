@@ -358,21 +358,18 @@ def _transform_all(terms, x, l, rotation=None):
 def independent_rows(A, variances, tol=1e-9):
     """Bool mask keeping each condition unless it repeats a combination of the earlier ones.
 
-    Rows of A Q^(1/2) are tested in order (Gram-Schmidt): a row whose part
-    orthogonal to the kept rows is below ``tol`` of its length is dropped.
+    Rows of A Q^(1/2) are tested in order (Gram-Schmidt, as the QR
+    decomposition of their transpose): a row whose part orthogonal to the
+    earlier rows is below ``tol`` of its length is dropped.
     """
     W = A * np.sqrt(variances)
-    keep = np.zeros(len(W), bool)
-    basis = []
-    for r, row in enumerate(W):
-        norm = np.linalg.norm(row)
-        rest = row.copy()
-        for b in basis:
-            rest -= (b @ rest) * b
-        if norm > 0 and np.linalg.norm(rest) > tol * norm:
-            basis.append(rest / np.linalg.norm(rest))
-            keep[r] = True
-    return keep
+    if not len(W):
+        return np.zeros(0, bool)
+    norms = np.linalg.norm(W, axis=1)
+    if W.shape[0] > W.shape[1]:             # more rows than columns: pad so that R holds every row's rest
+        W = np.hstack([W, np.zeros((W.shape[0], W.shape[0] - W.shape[1]))])
+    rest = np.abs(np.diag(np.linalg.qr(W.T, mode="r")))
+    return (norms > 0) & (rest > tol * norms)
 
 
 def _euler_covariance(terms, x, l, q, rows, cols, names, context, fallback):
