@@ -128,9 +128,11 @@ def line_fit(P, item, sigma=None):
     """Unit direction of the line through points P (n, 3), and its angular noise (geometry.fit_line)."""
     fit = geometry.fit_line(P)
     sv = fit.singular_values
-    tol = max(1e-12 * np.abs(P).max(initial=1.0), 3.0 * (sigma or 0.0) * math.sqrt(len(P)))
-    if sv[0] <= tol:
-        raise ControlError(f"{item.label}: the points coincide and do not define a line")
+    extent = 1e-12 * np.abs(P).max(initial=0.0)            # round-off, relative: unit-free
+    noise = 3.0 * (sigma or 0.0) * math.sqrt(len(P))
+    if sv[0] <= max(extent, noise):
+        why = "coincide" if sv[0] <= extent else f"are spread less than 3 standard deviations ({sigma:g})"
+        raise ControlError(f"{item.label}: the points {why} and do not define a line")
     return fit.direction, (sigma or 0.0) / sv[0]
 
 

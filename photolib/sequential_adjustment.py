@@ -32,6 +32,7 @@ from .control import ControlError
 from .generated.sequential import absolute_control, absolute_control_increment
 from .sequential_increments import (LEVEL_FORMS, absolute_control_at_increment, at_increment, level_at_increment,
                                     rotation_step)
+from .singularity import _bordered_scale
 
 __all__ = ["AdjustmentError", "NotDeterminedError", "Observations", "Chain", "Term", "assemble",
            "independent_rows", "LEVEL_FORMS", "cofactor_of_conditions", "condition_blocks", "block_eigh",
@@ -489,12 +490,14 @@ def _solve_normal(N, g, nullity, names, context):
     u = N.shape[0]
     if u == 0 or nullity >= u:          # nothing to estimate: every direction is free
         return np.zeros(u), np.zeros((u, u)), 1.0
-    d = np.diag(N).copy()
+    d = np.diag(N)
     if nullity == 0:
-        dead = [names[k] for k in np.flatnonzero(d <= 1e-14 * max(d.max(), 1e-300))]
+        # unit-free: a parameter the conditions do not feel has a zero column; the diagonals of parameters
+        # in different units (s, angles, lengths) cannot be compared with each other
+        dead = [names[k] for k in np.flatnonzero(~(d > 0))]
         if dead:
             raise NotDeterminedError(f"{context}: the control does not determine {', '.join(dead)}")
-    Ds = 1.0 / np.sqrt(np.where(d > 1e-14 * max(d.max(), 1e-300), d, 1.0))   # no scaling of dead columns
+    Ds = _bordered_scale(N)            # Jacobi scaling (photolib.singularity): D N D has a unit diagonal
     w, V = np.linalg.eigh(N * Ds[:, None] * Ds[None, :])
     keep = slice(nullity, u)
     cond = w[-1] / w[nullity] if w[nullity] > 0 else np.inf

@@ -245,3 +245,39 @@ def test_the_absolute_orientation_of_a_scaled_model_is_the_same(factor, unit):
     assert result.redundancy == ref.redundancy and result.status == ref.status
     assert result.sigma0 == pytest.approx(ref.sigma0, rel=1e-9)
     assert result.parameters["s"] == pytest.approx(ref.parameters["s"] * factor, rel=1e-9)
+
+
+def _model_scaled_with_its_sigma(sigma):
+    """examples/model_surface.json with every length -- model and object coordinates, control values
+    and all sigmas -- scaled so that the model sigma becomes ``sigma``: the same network in other units."""
+    data = copy.deepcopy(MODEL)
+    factor = sigma / data["sigma"]
+    data["sigma"] = sigma
+    for point in data["model_points"] + data["camera_stations"]:
+        point.update({k: point[k] * factor for k in "xyz"})
+    for item in data["control"]:                  # (the file's control has no sigmas of its own)
+        if item["type"] in LENGTH_KINDS and "value" in item:
+            item["value"] = _scale(item["value"], factor)
+    return data, factor
+
+
+@pytest.mark.parametrize("sigma", [1e-11, 1e-9, 1e-6, 1e-3, 1.0, 1e3])
+def test_the_absolute_orientation_works_for_every_model_sigma_scaled_with_its_data(sigma):
+    """Model sigmas 1e-11 .. 1e3 (the valid range is 1e-12 .. 1e12): the same s0, redundancy and scale s.
+    The parameters' normal diagonals differ by factor^2 between s, the angles and the translations:
+    the old absolute dead-column test (1e-14 of the largest) called s and the angles undetermined."""
+    from photolib.commands.orient import orient
+    data, factor = _model_scaled_with_its_sigma(sigma)
+    ref, result = _orient(), orient(pj.validate_model(data, source="test"))
+    assert result.redundancy == ref.redundancy and result.status == ref.status
+    assert result.sigma0 == pytest.approx(ref.sigma0, rel=1e-9)
+    assert result.parameters["s"] == pytest.approx(ref.parameters["s"], rel=1e-9)
+
+
+def test_a_model_sigma_larger_than_a_line_says_so_naming_the_line():
+    from photolib.commands.orient import orient
+    from photolib.control import ControlError
+    data = copy.deepcopy(MODEL)
+    data["sigma"] = 1.0                 # larger than the gnomon: its points cannot define its direction
+    with pytest.raises(ControlError, match=r"'gnomon'.*spread less than 3 standard deviations"):
+        orient(pj.validate_model(data, source="test"))
