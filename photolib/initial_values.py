@@ -13,8 +13,9 @@ control points where they are held.
 import numpy as np
 
 from .bundle_terms import BundleError
+from .rotation import opk_from_matrix, rotation_opk
 
-__all__ = ["initial_values", "SEQUENTIAL_PRIORITY"]
+__all__ = ["initial_values", "photo_in_object_space", "SEQUENTIAL_PRIORITY"]
 
 
 def initial_values(bundle, pair=None, up=(0.0, 1.0, 0.0)):
@@ -37,7 +38,6 @@ def initial_values(bundle, pair=None, up=(0.0, 1.0, 0.0)):
     photo or point cannot be reached.
     """
     from . import orientation
-    from .generated.datum import exterior_orientation_similarity
     photo_ids, point_ids, xy, sigmas = bundle.observation_arrays()
     sigma = float(np.median(sigmas)) if len(xy) else None
     coords = {p: {} for p in bundle.photos}
@@ -50,10 +50,9 @@ def initial_values(bundle, pair=None, up=(0.0, 1.0, 0.0)):
     points = {q: np.asarray(x, float) for q, x in ro.model_points.items()}
     photos = {left: np.asarray(ro.exterior_left, float), right: np.asarray(ro.exterior_right, float)}
     _build_block(orientation, bundle, coords, interiors, photos, points, report)
-    transform, parameters = _sequential_orientation(bundle, points, photos, up, report)
-    points = {q: transform(x) for q, x in points.items()}
-    photos = {k: exterior_orientation_similarity(parameters, e, np.zeros(6), np.zeros(3))[0]
-              for k, e in photos.items()}
+    scale, R, C = _sequential_orientation(bundle, points, photos, up, report)
+    points = {q: scale * np.asarray(x, float) @ R.T + C for q, x in points.items()}
+    photos = {k: photo_in_object_space(e, scale, R, C) for k, e in photos.items()}
     for k, p in bundle.photos.items():                  # the user's values win
         bundle.photos[k]["exterior"] = np.asarray(photos[k] if p["exterior"] is None else p["exterior"], float)
     known = _full_control_points(bundle)          # a control point on one photo is not intersected: it is known
@@ -61,6 +60,20 @@ def initial_values(bundle, pair=None, up=(0.0, 1.0, 0.0)):
         value = p["approximate"] if p["approximate"] is not None else points.get(q, known.get(q))
         bundle.points[q]["approximate"] = np.asarray(value, float)
     return report
+
+
+def photo_in_object_space(exterior, scale, R, C):
+    """A model-frame photo (omega, phi, kappa, Xc, Yc, Zc) moved into object space by Eq. (1), X = s R x + C.
+
+    The camera station moves like a point; the photo's rotation (object to
+    camera, photo ~ M (X - Xc)) becomes M R^T.  The product is formed as
+    matrices and only then read as omega, phi, kappa (photolib.rotation),
+    so that a photo the block's orientation turns to phi = +-90 degrees
+    keeps its attitude (composing the angles gives atan2(0, 0) there).
+    """
+    exterior = np.asarray(exterior, float)
+    attitude = rotation_opk(*exterior[:3]) @ R.T
+    return np.array([*opk_from_matrix(attitude), *(scale * R @ exterior[3:] + C)])
 
 
 def _full_control_points(bundle):
@@ -109,7 +122,7 @@ def _build_block(orientation, bundle, coords, interiors, photos, points, report)
 
 
 def _sequential_orientation(bundle, model, exteriors, up, report):
-    """(X = s R x + C as a function, the seven parameters) of the block from the control it holds."""
+    """(s, R, C) of Eq. (1), X = s R x + C, of the block from the control it holds."""
     from .control import MIN_POINTS
     cameras = {k: np.asarray(e[3:], float) for k, e in exteriors.items()}
     known = set(model) | set(cameras)
@@ -133,7 +146,7 @@ def _sequential_orientation(bundle, model, exteriors, up, report):
         parameters[0] *= float(np.median(ratios))
         parameters[4:7] *= float(np.median(ratios))
         report["scale_from_distances"] = float(np.median(ratios))
-    return (lambda x: parameters[0] * np.asarray(x, float) @ R.T + parameters[4:7]), parameters
+    return float(parameters[0]), R, parameters[4:7]
 
 
 def _radius_ratios(items, lookup, scale):

@@ -85,3 +85,27 @@ def test_exact_holds_converge_and_are_the_limit_of_soft_ones(ids, parts):
     gaps = [np.abs(np.array(list(_held(ids, parts, s)[1].points.values())) - P).max() for s in (1e-3, 1e-5, 1e-7)]
     assert gaps[-1] < 1e-9, gaps
     assert gaps[2] <= gaps[1] * 1.01 + 1e-12 and gaps[1] <= gaps[0] * 1.01 + 1e-12, gaps
+
+
+def test_a_photo_turned_to_phi_90_degrees_keeps_its_rotation_matrix(monkeypatch):
+    """The block's orientation puts a photo at gimbal lock: its attitude is composed as matrices (M R^T)."""
+    import photolib.initial_values as iv
+    from photolib.rotation import rotation_opk
+    lock = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])    # R_phi(90 deg) exactly
+    seen = {}
+
+    def oriented_to_the_lock(bundle, model, exteriors, up, report):
+        k = report["pair"][1]
+        seen["photo"], seen["model"] = k, np.array(exteriors[k], float)
+        R = lock.T @ rotation_opk(*exteriors[k][:3])       # the block's rotation that turns photo k to the lock
+        seen["R"] = R
+        return 2.0, R, np.array([1.0, 2.0, 3.0])
+    monkeypatch.setattr(iv, "_sequential_orientation", oriented_to_the_lock)
+    b = Bundle.from_mission(ring_mission(0, n_photos=20, n_points=300))
+    b.initial_values()
+    k, R = seen["photo"], seen["R"]
+    exterior = b.photos[k]["exterior"]
+    expected = rotation_opk(*seen["model"][:3]) @ R.T
+    assert abs(abs(exterior[1]) - np.pi / 2) < 1e-12
+    np.testing.assert_allclose(rotation_opk(*exterior[:3]), expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(exterior[3:], 2.0 * R @ seen["model"][3:] + [1.0, 2.0, 3.0], rtol=0, atol=1e-12)
