@@ -275,18 +275,19 @@ def _start_section(report, start):
     if start.get("pair"):
         lines.append(f"relative orientation of the pair {start['pair'][0]}-{start['pair'][1]} from photo "
                      "coordinates alone (the left photo held fixed, the base of unit length)")
+    if start.get("resected"):
+        lines.append(f"resection of the further photos {', '.join(start['resected'])} in that model frame")
+    lines.append(f"intersection of the points ({start.get('intersected', 0)}), the whole block in one model frame")
     orientation = start.get("absolute_orientation")
     if orientation is not None:
         determined = [p for p, v in orientation.status.items() if v == "determined"]
         held = [p for p, v in orientation.status.items() if v == "held"]
-        lines.append(f"its sequential absolute orientation with the relative control it holds "
-                     f"({len(start.get('absolute_orientation_items', []))} items): determined "
-                     f"{', '.join(determined) or 'nothing'}" + (f"; held at defaults {', '.join(held)}" if held else ""))
+        lines.append(f"one sequential absolute orientation of the whole block with all the control it holds "
+                     f"({len(start.get('absolute_orientation_items', []))} items; control points bring the "
+                     f"block onto their coordinates): determined {', '.join(determined) or 'nothing'}"
+                     + (f"; held at defaults {', '.join(held)}" if held else ""))
     if start.get("scale_from_distances"):
         lines.append(f"the scale corrected from the known distances by the factor {start['scale_from_distances']:.6f}")
-    if start.get("resected"):
-        lines.append(f"resection of the further photos {', '.join(start['resected'])}")
-    lines.append(f"intersection of the further points ({start.get('intersected', 0)})")
     report.bullets(lines)
 
 

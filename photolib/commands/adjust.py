@@ -209,9 +209,10 @@ def run(args):
     try:
         bundle = to_bundle(project)
         if needs_approximations(project):
-            stage = "finding the approximations (relative orientation, absolute orientation, resection)"
-            note(args.quiet, "  finding approximations the paper's way: relative orientation of a pair, its "
-                             "absolute orientation with the relative control, resection, intersection")
+            stage = "finding the approximations (relative orientation, resection, intersection, absolute orientation)"
+            note(args.quiet, "  finding approximations the paper's way: relative orientation of the best pair, "
+                             "resections and intersections into one block, then one absolute orientation of "
+                             "the whole block with all its control")
             start_report = bundle.initial_values()
             note(args.quiet, f"  approximations found ({time.perf_counter() - start:.1f} s); adjusting")
         stage = f"adjusting {len(project.photos)} photos and {len(project.points)} points"
