@@ -292,6 +292,8 @@ class _Problem:
     context: str
     items: list
     rows: np.ndarray = None
+    null_spaces: dict = field(default_factory=dict)     # memo of _euler_null_space
+    analyses: dict = field(default_factory=dict)        # memo of determinability
 
     def assemble(self, x, v=None):
         return assemble(self.terms, x, self.obs.values + (0.0 if v is None else v), self.rows)
@@ -308,14 +310,18 @@ class _Problem:
         cams = self.obs.camera_ids
         return {p: c for p, c in X.items() if p not in cams}, {p: c for p, c in X.items() if p in cams}
 
-    def determinability(self, x, v):
+    def determinability(self, x, v, statistical=True):
         """The tangent analysis (photolib.determinability) at x and the adjusted coordinates l + v.
 
-        With a known model sigma, directions known worse than MAX_STD count as free.
+        With a known model sigma and ``statistical``, directions known worse
+        than MAX_STD count as free.  Memoized: the solver asks again at the same (x, v).
         """
-        points, cams = self.object_coordinates(x, v)
-        sigma = None if self.obs.sigma is None else x[0] * self.obs.sigma
-        return analyse(self.items, points, cams, sigma=sigma, max_std=MAX_STD)
+        sigma = None if self.obs.sigma is None or not statistical else x[0] * self.obs.sigma
+        key = (x.tobytes(), v.tobytes(), sigma)
+        if key not in self.analyses:
+            points, cams = self.object_coordinates(x, v)
+            self.analyses[key] = analyse(self.items, points, cams, sigma=sigma, max_std=MAX_STD)
+        return self.analyses[key]
 
 
 def _euler_null_space(problem, x, v, centred=False, statistical=True):
@@ -331,10 +337,17 @@ def _euler_null_space(problem, x, v, centred=False, statistical=True):
     control's centroid x_c instead of the model origin (X = s R (x - x_c) + C'),
     so that a free rotation or scale does not drag a translation along.
     Scaled units: ds / s, radians, translations in units of the control's size.
+    Memoized per problem: the solver asks again at the same (x, v).
     """
-    points, cams = problem.object_coordinates(x, v)
-    sigma = None if problem.obs.sigma is None or not statistical else x[0] * problem.obs.sigma
-    rank = analyse(problem.items, points, cams, sigma=sigma, max_std=MAX_STD).rank
+    key = (x.tobytes(), v.tobytes(), centred, statistical, None if problem.rows is None else problem.rows.tobytes())
+    if key not in problem.null_spaces:
+        problem.null_spaces[key] = _measure_null_space(problem, x, v, centred, statistical)
+    return problem.null_spaces[key]
+
+
+def _measure_null_space(problem, x, v, centred, statistical):
+    """:func:`_euler_null_space` without the memo."""
+    rank = problem.determinability(x, v, statistical).rank
     F, A, B, _ = problem.assemble(x, v)
     obs = problem.obs
     model = np.array([obs.values[obs.point(pid, None)] for pid in obs.point_ids])

@@ -235,8 +235,7 @@ def _evaluate_group(group, x, l, transformed, rotation):
         counts = [len(F)]
     else:
         counts = [_instances(args, blocks) for args, _ in inputs]
-        stacked = [np.concatenate([np.broadcast_to(args[b], (n,) + ((size,) if size > 1 else ()))
-                                   for (args, _), n in zip(inputs, counts)])
+        stacked = [_stack([args[b] for args, _ in inputs], counts, (size,) if size > 1 else ())
                    for b, (_, _, size) in enumerate(blocks)]
         F, J = _generated(first.name, first.local(rotation), stacked)
     if first.rows is not None:
@@ -253,7 +252,7 @@ def _evaluate_group(group, x, l, transformed, rotation):
                                 for j, shape in ((0, (3, u)), (1, (3, 3))))
                 dF_dx += np.einsum("nrk,nku->nru", Jb, dX_dx)
                 Jb = np.einsum("nrk,nkm->nrm", Jb, dX_dm)
-            dF_dl.append(np.broadcast_to(Jb, (N, r, 3)))
+            dF_dl.append(_broadcast(Jb, (N, r, 3)))
             index.append(_stack(sources, counts, (3,)))
         elif kind == "vector":
             Jb = J[bname]
@@ -274,9 +273,13 @@ def _evaluate_group(group, x, l, transformed, rotation):
 def _stack(arrays, counts, shape):
     """The per-term arrays broadcast to (count,) + shape and stacked along the instances."""
     if len(arrays) == 1:
-        a = arrays[0]
-        return a if np.shape(a) == (counts[0],) + shape else np.broadcast_to(a, (counts[0],) + shape)
-    return np.concatenate([np.broadcast_to(a, (n,) + shape) for a, n in zip(arrays, counts)])
+        return _broadcast(arrays[0], (counts[0],) + shape)
+    return np.concatenate([_broadcast(a, (n,) + shape) for a, n in zip(arrays, counts)])
+
+
+def _broadcast(a, shape):
+    """np.broadcast_to, skipped when ``a`` has the shape already (the common case: its cost is per-term)."""
+    return a if np.shape(a) == shape else np.broadcast_to(a, shape)
 
 
 def _instances(args, blocks):
