@@ -56,7 +56,7 @@ from . import datum as datum_module
 from .bundle_result import BundleResult
 from .bundle_terms import (CONSTRAINT_KINDS, PHOTO_COORDINATES, BundleError, _batch,  # noqa: F401
                            _control_point_records, _Label, _n_observed, _Record, _sigma, _vector,
-                           fit_circle, fit_sphere)
+                           fit_circle, fit_sphere, onto_shape)
 from .control import ControlError, ControlItem
 from .initial_values import initial_values
 
@@ -578,8 +578,8 @@ def approach_start(params, terms, info, dense=False, tolerance=APPROACH_TOLERANC
     the points onto the first fit.  So the photos and points are first
     adjusted with the photo coordinates and the other control only (inner
     constraints, to ``tolerance``), the shape parameters are then fitted to
-    the adjusted points (:func:`fit_sphere`, :func:`fit_circle`), and the
-    whole adjustment starts from there.  The analysis of the datum is then
+    the adjusted points (:func:`fit_sphere`, :func:`fit_circle`), their points
+    moved onto them (:func:`onto_shape`), and the whole adjustment starts from there.  The analysis of the datum is then
     decisive, so that minimal constraints are checked before their first
     solve.  A failed approach leaves the start as it was (``report["error"]``).
     """
@@ -607,6 +607,10 @@ def approach_start(params, terms, info, dense=False, tolerance=APPROACH_TOLERANC
     report["iterations"] = len(report["history"])
     out = params.copy()
     out.photos, out.points, out.rotations = values.photos.copy(), values.points.copy(), values.rotations.copy()
+    shared = np.zeros(len(params.points), dtype=int)          # the number of shapes each point is on
+    for refs in info["shape_refs"]:
+        for kind, n in refs:
+            shared[n] += kind == "point"
     for s, refs in enumerate(info["shape_refs"]):
         X = np.array([out.photos[n, 3:] if kind == "station" else out.points[n] for kind, n in refs])
         fit = fit_sphere if params.shape_kinds[s] == "sphere" else fit_circle
@@ -615,4 +619,6 @@ def approach_start(params, terms, info, dense=False, tolerance=APPROACH_TOLERANC
         except ControlError:
             continue
         report["shapes"].append(params.shape_ids[s])
+        onto_shape(out, s, refs, X, shared)
     return out, report
+

@@ -16,7 +16,7 @@ from . import conditions, geometry
 from . import terms as adj
 from .control import ControlError
 
-__all__ = ["BundleError", "CONSTRAINT_KINDS", "PHOTO_COORDINATES", "fit_sphere", "fit_circle"]
+__all__ = ["BundleError", "CONSTRAINT_KINDS", "PHOTO_COORDINATES", "fit_sphere", "fit_circle", "onto_shape"]
 
 CONSTRAINT_KINDS = ("vertical_plane", "horizontal_plane", "plane", "vertical_line", "horizontal_line", "line")
 PHOTO_COORDINATES = "photo coordinates"
@@ -54,6 +54,28 @@ def fit_circle(points, label="circle"):
         raise ControlError(f"{label}: the points lie on a line (or are too few): they define no circle")
     circle = geometry.fit_circle(P)
     return np.r_[circle.centre, circle.radius]
+
+
+def onto_shape(params, s, refs, X, shared):
+    """Move the points of shape s (in no other shape: ``shared`` counts them) onto its fit, Eq. (50) or (53).
+
+    ``refs`` the shape's (kind, index) members, X their coordinates; ``params`` is changed in place.
+    Used by the approach (photolib.bundle.approach_start) so that the start satisfies the shape.
+
+    An exact shape condition that is not satisfied feels the scale in proportion to its misclosure
+    (photolib.datum.analyse); the first solve then absorbs the misclosure by the cheapest motion --
+    with photo coordinates far stiffer than the observed distances, a change of scale many times the
+    network -- and the adjustment creeps back at a rate of about 0.65 per iteration.  On the shape,
+    the condition is invariant to the similarity and the scale is left to the distances.
+    """
+    if params.shape_kinds[s] == "sphere":
+        a = params.shapes[s]
+        moved = geometry.onto_sphere(X, a[:3], np.sqrt(max(a[3] + a[:3] @ a[:3], 0.0)))
+    else:
+        moved = geometry.onto_circle(X, params.shapes[s][:3], params.shapes[s][3], geometry.fit_circle(X).normal)
+    for (kind, n), x in zip(refs, moved):
+        if kind == "point" and shared[n] == 1:
+            params.points[n] = x
 
 
 @dataclass

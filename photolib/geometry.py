@@ -211,3 +211,19 @@ def best_similarity(x, X, scale=True):
     R, trace, mx, mX = umeyama_rotation(x, X)
     s = float(trace / np.sum((x - mx) ** 2)) if scale else 1.0
     return Similarity(s, R, mX - s * mx @ R.T)
+
+
+def onto_sphere(points, centre, radius):
+    """The points (n, 3) moved radially onto the sphere (centre, radius): the nearest points on it."""
+    P = np.asarray(points, dtype=float)
+    ray = P - centre
+    length = np.linalg.norm(ray, axis=1, keepdims=True)
+    return np.where(length > 0, centre + radius * ray / np.where(length > 0, length, 1.0), P)
+
+
+def onto_circle(points, centre, radius, normal):
+    """The points (n, 3) moved onto the circle (centre, radius, unit normal of its plane): into its
+    plane along the normal, then radially onto the circle (the nearest points on it)."""
+    P = np.asarray(points, dtype=float)
+    in_plane = P - np.outer((P - centre) @ normal, normal)
+    return onto_sphere(in_plane, centre, radius)

@@ -281,3 +281,34 @@ def test_a_model_sigma_larger_than_a_line_says_so_naming_the_line():
     data["sigma"] = 1.0                 # larger than the gnomon: its points cannot define its direction
     with pytest.raises(ControlError, match=r"'gnomon'.*spread less than 3 standard deviations"):
         orient(pj.validate_model(data, source="test"))
+
+
+@lru_cache(maxsize=None)
+def _adjust_with_photo_sigma(sigma):
+    data = copy.deepcopy(EXAMPLE)
+    for observation in data["photo_coordinates"]:
+        observation["sigma"] = sigma
+    result = adjust(data)
+    assert result.converged, sigma
+    return result
+
+
+@pytest.mark.parametrize("sigma", [5e-6, 2e-6, 1e-6])
+def test_a_photo_sigma_far_below_the_noise_converges_with_the_right_s0_trend(sigma):
+    """sigma0 about 1000 to 5000: the noise is far larger than the stated sigma (hostile but legal).
+    The approach's shapes, refitted, left their points off them: the exact shape conditions then felt
+    the scale in proportion to their misclosure, and with the photo coordinates far stiffer than the
+    observed distances the first solve shrank the network (corrections shrinking by 0.65 per
+    iteration, then 'not determined').  Now it converges in a few iterations, and as the photo
+    coordinates dominate, s0 * sigma tends to their rms misfit and the estimates to a limit."""
+    result, coarse = _adjust_with_photo_sigma(sigma), _adjust_with_photo_sigma(2e-5)
+    assert result.redundancy == reference().redundancy
+    assert len(result.iteration.history) <= 8
+    assert result.approach["ran"] and result.approach["error"] is None
+    # the control weighs less and less against the photo coordinates: their rms misfit s0 * sigma
+    # decreases towards its limit (4.867602e-3 mm), and the estimates move by about 1e-7 m
+    assert result.sigma0 * sigma == pytest.approx(coarse.sigma0 * 2e-5, rel=1e-5)
+    assert result.sigma0 * sigma < coarse.sigma0 * 2e-5
+    points = np.array([result.points[q] for q in coarse.points])
+    expected = np.array([coarse.points[q] for q in coarse.points])
+    assert np.max(np.abs(points - expected)) < 1e-6
