@@ -418,7 +418,7 @@ def _gain_if_freed(problem, adj, k):
     """
     x, v = adj.parameters, adj.residuals
     F, A, B, items = problem.assemble(x, v)
-    Mi = _weight_of_conditions((A * problem.obs.variances) @ A.T, items, problem.context)
+    Mi = _weight_of_conditions(cofactor_of_conditions(A, problem.obs.variances), items, problem.context)
     g = B.T @ (-Mi @ (F - A @ v))
     dx, _, _ = _solve_normal(B.T @ Mi @ B, g, k, problem.names, problem.context)
     return float(g @ dx)
