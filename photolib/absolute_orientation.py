@@ -294,13 +294,28 @@ class _Problem:
     rows: np.ndarray = None
     null_spaces: dict = field(default_factory=dict)     # memo of _euler_null_space
     analyses: dict = field(default_factory=dict)        # memo of determinability
+    assembled: dict = field(default_factory=dict)       # memo of assemble
+    weights: dict = field(default_factory=dict)         # memo of weight
 
     def assemble(self, x, v=None):
-        return assemble(self.terms, x, self.obs.values + (0.0 if v is None else v), self.rows)
+        """(F, A, B, items) at x and l + v; memoized (the solver's steps ask again at one solution)."""
+        key = (x.tobytes(), None if v is None else v.tobytes(), None if self.rows is None else self.rows.tobytes())
+        if key not in self.assembled:
+            self.assembled[key] = assemble(self.terms, x, self.obs.values + (0.0 if v is None else v), self.rows)
+        return self.assembled[key]
+
+    def weight(self, x, v):
+        """(F, A, B, (A Q A^T)^-1) at x and l + v (memoized with :meth:`assemble`)."""
+        key = (x.tobytes(), v.tobytes(), None if self.rows is None else self.rows.tobytes())
+        if key not in self.weights:
+            F, A, B, items = self.assemble(x, v)
+            self.weights[key] = _weight_of_conditions(cofactor_of_conditions(A, self.obs.variances), items,
+                                                      self.context)
+        return self.assemble(x, v)[:3] + (self.weights[key],)
 
     def solve(self, x0, **kwargs):
         return gauss_helmert(self.terms, x0, self.obs, names=self.names, context=self.context,
-                             rows=self.rows, rotation=(1, 2, 3), **kwargs)
+                             rows=self.rows, rotation=(1, 2, 3), assemble_at=self.assemble, **kwargs)
 
     def object_coordinates(self, x, v):
         """Eq. (1) of the adjusted model coordinates: (object points, camera stations)."""
@@ -397,8 +412,7 @@ def _undetermined(problem, adj, held, statistical=True, seed=7):
 
 def _predicted(problem, adj, moved):
     """``moved`` with the solved parameters carried along to first order (dx = -N_ss^-1 N_sh dh), a closer start."""
-    F, A, B, items = problem.assemble(adj.parameters, adj.residuals)
-    Mi = _weight_of_conditions(cofactor_of_conditions(A, problem.obs.variances), items, problem.context)
+    F, A, B, Mi = problem.weight(adj.parameters, adj.residuals)
     s, h = np.flatnonzero(adj.solved), np.flatnonzero(~adj.solved)
     N = B.T @ Mi @ B
     out = moved.copy()
@@ -417,8 +431,7 @@ def _gain_if_freed(problem, adj, k):
     gain is g^T N^+ g over the determinable directions.
     """
     x, v = adj.parameters, adj.residuals
-    F, A, B, items = problem.assemble(x, v)
-    Mi = _weight_of_conditions(cofactor_of_conditions(A, problem.obs.variances), items, problem.context)
+    F, A, B, Mi = problem.weight(x, v)
     g = B.T @ (-Mi @ (F - A @ v))
     dx, _, _ = _solve_normal(B.T @ Mi @ B, g, k, problem.names, problem.context)
     return float(g @ dx)

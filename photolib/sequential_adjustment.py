@@ -514,7 +514,7 @@ def _solve_normal(N, g, nullity, names, context):
 
 
 def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, context="adjustment",
-                  max_iterations=60, tolerance=1e-12, rows=None, rotation=None):
+                  max_iterations=60, tolerance=1e-12, rows=None, rotation=None, assemble_at=None):
     """Iterated Gauss-Helmert adjustment of the conditions F(x, l) = 0.
 
     At each iteration, with A = dF/dl and B = dF/dx at the current
@@ -536,6 +536,8 @@ def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, co
     degrees), when all three are estimated and nullity is 0; the
     covariance is then that of (omega, phi, kappa) at the solution, or of
     dtheta where omega, phi, kappa are singular (phi = +-90 degrees).
+    ``assemble_at`` (x, v) -> (F, A, B, items), optional: the evaluation of
+    the conditions at the solution, for a caller that keeps (memoizes) it.
 
     Raises AdjustmentError (no observational error, dependent conditions,
     no convergence) or NotDeterminedError (singular normal equations), with
@@ -574,7 +576,7 @@ def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, co
                               f"(last step {change:.1e}); check the control for blunders")
     if local is not None:                  # the covariance of omega, phi, kappa where they are regular
         N, Qxx, cond = _euler_covariance(terms, x, l + v, q, rows, cols, names, context, (N, Qxx, cond))
-    F = assemble(terms, x, l + v, rows)[0]
+    F = assemble(terms, x, l + v, rows)[0] if assemble_at is None else assemble_at(x, v)[0]
     m = len(F)
     redundancy = m - (len(cols) - nullity)
     vpv = float(np.sum(np.where(q > 0, v * v / np.where(q > 0, q, 1.0), 0.0)))
