@@ -607,10 +607,6 @@ def approach_start(params, terms, info, dense=False, tolerance=APPROACH_TOLERANC
     report["iterations"] = len(report["history"])
     out = params.copy()
     out.photos, out.points, out.rotations = values.photos.copy(), values.points.copy(), values.rotations.copy()
-    shared = np.zeros(len(params.points), dtype=int)          # the number of shapes each point is on
-    for refs in info["shape_refs"]:
-        for kind, n in refs:
-            shared[n] += kind == "point"
     for s, refs in enumerate(info["shape_refs"]):
         X = np.array([out.photos[n, 3:] if kind == "station" else out.points[n] for kind, n in refs])
         fit = fit_sphere if params.shape_kinds[s] == "sphere" else fit_circle
@@ -619,6 +615,5 @@ def approach_start(params, terms, info, dense=False, tolerance=APPROACH_TOLERANC
         except ControlError:
             continue
         report["shapes"].append(params.shape_ids[s])
-        onto_shape(out, s, refs, X, shared)
+        onto_shape(out, s, info["shape_refs"])
     return out, report
-

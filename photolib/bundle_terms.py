@@ -56,10 +56,10 @@ def fit_circle(points, label="circle"):
     return np.r_[circle.centre, circle.radius]
 
 
-def onto_shape(params, s, refs, X, shared):
-    """Move the points of shape s (in no other shape: ``shared`` counts them) onto its fit, Eq. (50) or (53).
+def onto_shape(params, s, shape_refs):
+    """Move the points of shape s that are on no other shape onto it, Eq. (50) or (53) (in place).
 
-    ``refs`` the shape's (kind, index) members, X their coordinates; ``params`` is changed in place.
+    ``shape_refs``: the (kind, index) members of every shape ("station" or "point").
     Used by the approach (photolib.bundle.approach_start) so that the start satisfies the shape.
 
     An exact shape condition that is not satisfied feels the scale in proportion to its misclosure
@@ -68,6 +68,12 @@ def onto_shape(params, s, refs, X, shared):
     network -- and the adjustment creeps back at a rate of about 0.65 per iteration.  On the shape,
     the condition is invariant to the similarity and the scale is left to the distances.
     """
+    shared = np.zeros(len(params.points), dtype=int)          # the number of shapes each point is on
+    for refs in shape_refs:
+        for kind, n in refs:
+            shared[n] += kind == "point"
+    refs = shape_refs[s]
+    X = np.array([params.photos[n, 3:] if kind == "station" else params.points[n] for kind, n in refs])
     if params.shape_kinds[s] == "sphere":
         a = params.shapes[s]
         moved = geometry.onto_sphere(X, a[:3], np.sqrt(max(a[3] + a[:3] @ a[:3], 0.0)))

@@ -500,7 +500,9 @@ def _solve_normal(N, g, nullity, names, context):
         dead = [names[k] for k in np.flatnonzero(~(d > 0))]
         if dead:
             raise NotDeterminedError(f"{context}: the control does not determine {', '.join(dead)}")
-    Ds = _bordered_scale(N)            # Jacobi scaling (photolib.singularity): D N D has a unit diagonal
+        Ds = _bordered_scale(N)        # Jacobi scaling (photolib.singularity): D N D has a unit diagonal
+    else:                              # round-off columns of the known free directions stay unscaled
+        Ds = 1.0 / np.sqrt(np.where(d > 1e-14 * max(d.max(), 1e-300), d, 1.0))
     w, V = np.linalg.eigh(N * Ds[:, None] * Ds[None, :])
     keep = slice(nullity, u)
     cond = w[-1] / w[nullity] if w[nullity] > 0 else np.inf
