@@ -296,6 +296,7 @@ class _Problem:
     analyses: dict = field(default_factory=dict)        # memo of determinability
     assembled: dict = field(default_factory=dict)       # memo of assemble
     weights: dict = field(default_factory=dict)         # memo of weight
+    tolerance: float = 1e-12                             # of gauss_helmert: looser when only starting a bundle
 
     def assemble(self, x, v=None):
         """(F, A, B, items) at x and l + v; memoized (the solver's steps ask again at one solution)."""
@@ -315,7 +316,8 @@ class _Problem:
 
     def solve(self, x0, **kwargs):
         return gauss_helmert(self.terms, x0, self.obs, names=self.names, context=self.context,
-                             rows=self.rows, rotation=(1, 2, 3), assemble_at=self.assemble, **kwargs)
+                             rows=self.rows, rotation=(1, 2, 3), assemble_at=self.assemble,
+                             tolerance=self.tolerance, **kwargs)
 
     def object_coordinates(self, x, v):
         """Eq. (1) of the adjusted model coordinates: (object points, camera stations)."""
@@ -539,7 +541,7 @@ def _dependent_rows_note(problem, x0):
             "earlier items and were left out")
 
 
-def absolute_orientation(model, items, sigma=None, up=None):
+def absolute_orientation(model, items, sigma=None, up=None, tolerance=1e-12):
     """One least-squares absolute orientation over (s, omega, phi, kappa, Cx, Cy, Cz) from any control.
 
     Parameters
@@ -554,6 +556,10 @@ def absolute_orientation(model, items, sigma=None, up=None):
     up : (3,), optional
         A model vector on the upper side (default the model +z axis); decides
         the sense of the vertical where the control cannot.
+    tolerance : float, optional
+        Convergence of the Gauss-Helmert iterations (corrections and
+        residual changes); the bundle's approximations use a looser one,
+        since the bundle refines them (photolib.initial_values).
 
     Returns
     -------
@@ -571,7 +577,8 @@ def absolute_orientation(model, items, sigma=None, up=None):
         return np.array([x7[0] * rotation_opk(*x7[1:4]) @ np.asarray(lookup[p], float) + x7[4:7] for p in ids])
     terms, shape_names, shape_values = build_conditions(items, obs, Chain.full(0), object_xyz)
     problem = _Problem(terms, obs, list(PARAMETERS) + shape_names,
-                       f"absolute orientation with {', '.join(repr(i.name) for i in items)}", items)
+                       f"absolute orientation with {', '.join(repr(i.name) for i in items)}", items,
+                       tolerance=tolerance)
     x0 = np.concatenate([x7, shape_values])
     notes = [n for n in [_dependent_rows_note(problem, x0)] if n]
     shapes_only = np.arange(len(x0)) >= 7     # first adjust the observations alone, at the initial values

@@ -17,6 +17,10 @@ from .rotation import opk_from_matrix, rotation_opk
 
 __all__ = ["initial_values", "photo_in_object_space", "SEQUENTIAL_PRIORITY"]
 
+# The block's absolute orientation only starts the bundle, which refines every value to its own
+# tolerance: 1e-8 (relative corrections) saves a third of the orientation's iterations.
+APPROXIMATION_TOLERANCE = 1e-8
+
 
 def initial_values(bundle, pair=None, up=(0.0, 1.0, 0.0)):
     """Approximations along the paper's path; fills the bundle's missing values and returns a report.
@@ -189,7 +193,8 @@ def _absolute_orientation(model, cameras, items, up, report):
         """(result, None) or (None, why not)."""
         try:
             with np.errstate(all="ignore"):
-                result = absolute_orientation(_Model, trial_items, up=np.asarray(up, float))
+                result = absolute_orientation(_Model, trial_items, up=np.asarray(up, float),
+                                              tolerance=APPROXIMATION_TOLERANCE)
         except ValueError as error:
             return None, str(error)
         why = _unusable(result, PARAMETERS)

@@ -325,8 +325,8 @@ def test_initial_values_fall_back_to_the_model_when_the_orientation_is_unusable(
     m, control = _scene("surface_angles")
     real = ao.absolute_orientation
 
-    def unusable(model, items, sigma=None, up=None):
-        result = real(model, items, sigma=sigma, up=up)
+    def unusable(model, items, sigma=None, up=None, **options):
+        result = real(model, items, sigma=sigma, up=up, **options)
         result.parameters["s"] = 1e-7                          # a collapsed scale ...
         result.status["s"] = "free"                            # ... that nothing determined
         return result
