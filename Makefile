@@ -28,7 +28,7 @@ tour: $(STAMP)      ## the main job: every paper case end to end, figures into b
 
 # The notebooks run with MPLBACKEND=Agg exported, the hostile setting: each selects
 # `%matplotlib inline` itself, so the stored outputs do not depend on the backend.
-# Their figures go to build/figures/ (photolib.plotting.book_figures_dir).
+# Their figures go to build/figures/ (photolib.plots.common.book_figures_dir).
 test: $(STAMP)      ## unit tests and every notebook under strict nbval; leaves git status unchanged
 	$(guard_start)
 	MPLBACKEND=Agg $(PY) -m pytest tests

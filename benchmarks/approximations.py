@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/approximations.py [--no-ring] [--ring-photos 50 --ring-points 5000]
 
 Rows: every project in examples/ (its given approximations dropped), the
-notebook scenes of photolib.mission (the surface mission, the traverse
+notebook scenes of photolib.simulation.mission (the surface mission, the traverse
 benchmark), and the seeded ring network (photos on a ring looking inward,
 4 distances, a horizontal and a vertical plane) started from its own
 approximations: converged, iterations, seconds.  The adjustment is timed
@@ -18,9 +18,11 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from photolib.bundle import Bundle  # noqa: E402
-from photolib.mission import ring_mission, simulate_mission  # noqa: E402
-from photolib.project import ProjectError, bundle_datum, read_project, to_bundle  # noqa: E402
+from photolib.simultaneous.bundle import Bundle  # noqa: E402
+from photolib.simulation.mission import ring_mission, simulate_mission  # noqa: E402
+from photolib.project.checks import ProjectError
+from photolib.project.convert import bundle_datum, to_bundle
+from photolib.project.files import read_project  # noqa: E402
 
 
 def _strip(bundle):

@@ -1,6 +1,6 @@
 """Benchmark: cost of the simultaneous adjustment against the size of the network.
 
-Simulated traverses (photolib.mission, scene "benchmark": a rover's camera
+Simulated traverses (photolib.simulation.mission, scene "benchmark": a rover's camera
 stations 2 m apart looking at a strip of terrain, with a set of features
 every 40 m carrying relative control of every kind -- a gnomon (vertical
 line, distance), a level deck (horizontal plane), a strut (line), a boom
@@ -12,7 +12,7 @@ x 500 points up to 100 photos x 20,000 points.  Approximations: the truth
 perturbed by 1 mrad and 1 cm (the initial-value path is not timed here);
 datum: inner constraints.  From such a start Bundle.adjust first runs its
 approach (the network without its shapes, then the shapes fitted anew:
-photolib.bundle.approach_start); its iterations are counted and timed too.
+photolib.simultaneous.approach.approach_start); its iterations are counted and timed too.
 
 Each case runs in its own process so that the peak memory (maximum
 resident set size) is its own.  OpenBLAS is limited to one thread: the
@@ -38,9 +38,9 @@ def run_case(n_photos, n_points, seed=0, statistics=False):
 
     import numpy as np
 
-    from photolib.bundle import Bundle
-    from photolib.control import ControlItem
-    from photolib.mission import simulate_mission
+    from photolib.simultaneous.bundle import Bundle
+    from photolib.model.control import ControlItem
+    from photolib.simulation.mission import simulate_mission
 
     start = time.perf_counter()
     mission = simulate_mission(seed, n_photos=n_photos, n_points=n_points, scene="benchmark")

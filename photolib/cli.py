@@ -7,7 +7,7 @@ Exit codes (docs/project-format.md): 0 done, 1 the computation failed,
 2 bad input or usage, 130 interrupted (Ctrl-C), 141 standard output
 closed by its reader, 143 terminated (SIGTERM).  An interruption prints
 one line, never a traceback; outputs being written are removed again
-(photolib.output_files).
+(photolib.project.outputs).
 """
 import argparse
 from contextlib import contextmanager

@@ -1,17 +1,20 @@
-"""The general absolute orientation over Eq. (1) from any mix of control (photolib.absolute_orientation)."""
+"""The general absolute orientation over Eq. (1) from any mix of control (photolib.sequential.absolute_orientation)."""
 import math
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from photolib import absolute_orientation as ao
-from photolib import sequential as sq
-from photolib.control import ControlError, ControlItem
-from photolib.rotation import rotation_opk
-from photolib.simulate import CASES, case_scene
+from photolib.sequential import absolute_orientation as ao
+from photolib.sequential import holding
+from photolib.sequential import starts
+from photolib.sequential import cases
+from photolib.sequential import planes
+from photolib.model.control import ControlError, ControlItem
+from photolib.model.rotation import rotation_opk
+from photolib.simulation.stereo import CASES, case_scene
 
-P7 = ao.PARAMETERS
+P7 = holding.PARAMETERS
 
 # case: (determined, held) in the sense of Eq. (1); the rest are 'conditional'
 EXPECTED = {
@@ -52,7 +55,7 @@ def test_what_is_determined_held_and_conditional(case):
     assert set(r.held) == held
     assert all(r.status[p] == "conditional" for p in set(P7) - determined - held)
     for p in held:                      # held parameters sit exactly at their stated defaults, with no std
-        assert r.parameters[p] == ao.DEFAULTS[p] and math.isnan(r.std[p])
+        assert r.parameters[p] == holding.DEFAULTS[p] and math.isnan(r.std[p])
     for p in determined:                # and what is determined is the truth
         assert abs(_error(r, m, p)) < 1e-8 * (1 + abs(m.true_parameters[p])), p
     assert "NOT determined" in r.summary() or not held
@@ -92,14 +95,14 @@ def test_agrees_with_the_sequential_cases_on_the_same_conditions():
     for case in ("one_horizontal_plane", "two_nonparallel_vertical_planes", "one_vertical_line"):
         m = case_scene(case, seed=7, noise_sigma=1e-3)
         general = ao.absolute_orientation(m, m.items)
-        paper = sq.solve_case(case, m)
+        paper = cases.solve_case(case, m)
         for p in ("omega", "phi"):
             assert general.parameters[p] == pytest.approx(paper.parameters[p], abs=1e-9), (case, p)
             assert general.std[p] == pytest.approx(paper.std[p], rel=1e-5), (case, p)
         assert general.redundancy == paper.redundancy
     m = case_scene("one_known_distance", seed=7, noise_sigma=1e-3)
     assert ao.absolute_orientation(m, m.items).parameters["s"] == pytest.approx(
-        sq.scale_from_distances(m, m.items, weighted=True).parameters["s"], rel=1e-10)
+        planes.scale_from_distances(m, m.items, weighted=True).parameters["s"], rel=1e-10)
 
 
 @pytest.mark.parametrize("case", ["three_full_control_points", "base_and_angle_along_Y_apex_origin",
@@ -169,7 +172,7 @@ def test_initial_similarity_from_points():
     x = rng.normal(size=(5, 3))
     R = rotation_opk(0.3, -0.2, 2.0)
     X = 2.5 * x @ R.T + np.array([1.0, -2.0, 3.0])
-    s, Rs, C = ao.similarity_from_points(x, X)
+    s, Rs, C = starts.similarity_from_points(x, X)
     assert s == pytest.approx(2.5) and np.allclose(Rs, R) and np.allclose(C, [1, -2, 3])
 
 
@@ -227,7 +230,7 @@ ATTITUDE_CASES = ("three_full_control_points", "base_and_angle_along_Y_apex_orig
 
 def _attitudes(n=100, seed=5):
     """n seeded uniformly random rotations (unit quaternions) and four exactly at phi = +-90 degrees."""
-    from photolib.rotation import opk_from_matrix
+    from photolib.model.rotation import opk_from_matrix
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
@@ -242,8 +245,8 @@ def _attitudes(n=100, seed=5):
 @pytest.fixture(scope="module")
 def attitude_runs():
     """(case, true parameters, result or the error) for >= 100 attitudes, the cases in turn."""
-    from photolib.rotation import rotation_opk
-    from photolib.simulate import stereo_model
+    from photolib.model.rotation import rotation_opk
+    from photolib.simulation.stereo import stereo_model
     bases = {c: case_scene(c, seed=2) for c in ATTITUDE_CASES}
     runs = []
     for n, (omega, phi, kappa) in enumerate(_attitudes()):
@@ -259,7 +262,7 @@ def attitude_runs():
 
 
 def test_any_attitude_is_recovered_including_phi_90(attitude_runs):
-    from photolib.rotation import rotation_opk
+    from photolib.model.rotation import rotation_opk
     failed = []
     for case, p, r in attitude_runs:
         if isinstance(r, Exception):

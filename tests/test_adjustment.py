@@ -2,11 +2,12 @@
 import numpy as np
 import pytest
 
-from photolib import adjustment as adj
-from photolib.bundle import Bundle
-from photolib.control import ControlItem
+from photolib.adjust import iterate
+from photolib.adjust import terms
+from photolib.simultaneous.bundle import Bundle
+from photolib.model.control import ControlItem
 from photolib.generated.collinearity import collinearity
-from photolib.mission import simulate_mission
+from photolib.simulation.mission import simulate_mission
 
 
 def small_network(seed=0, sigma=5e-6, n_points=12, n_photos=4):
@@ -69,7 +70,7 @@ def test_gauss_helmert_observations_satisfy_their_conditions(both):
     """At the solution F(x, l_obs + v) = 0 for every observed condition (distances, angles)."""
     _, reduced, _ = both
     it = reduced.iteration
-    lin = adj.linearize(it.parameters, it.linearization.layout, it.residuals)
+    lin = terms.linearize(it.parameters, it.linearization.layout, it.residuals)
     for lt in lin.terms:
         if lt.W is not None:
             assert np.abs(lt.F).max() < 1e-9 * max(1.0, np.abs(lt.J[0]).max()), lt.term.kind
@@ -96,7 +97,7 @@ def test_residuals_are_observed_minus_adjusted_projection():
 
 def test_convergence_error_after_the_iteration_limit():
     m, approx = small_network(seed=3)
-    with pytest.raises(adj.ConvergenceError, match="no convergence in 2 iterations") as info:
+    with pytest.raises(terms.ConvergenceError, match="no convergence in 2 iterations") as info:
         build(m, approx).adjust(max_iterations=2)
     assert len(info.value.history) == 2
 
@@ -105,7 +106,7 @@ def test_divergence_on_a_degenerate_start():
     m, approx = small_network(seed=4)
     q = m.point_ids[0]
     approx["points"][q] = approx["photos"]["P1"][3:].copy()          # the point at a camera station
-    with pytest.raises(adj.DivergenceError, match="not finite"):
+    with pytest.raises(terms.DivergenceError, match="not finite"):
         build(m, approx).adjust()
 
 
@@ -126,23 +127,23 @@ def test_damped_steps_recover_a_poor_scale():
 
 
 def _term(points_index, xy, photos_index, interiors):
-    return adj.Term("collinearity", [adj.Unknown("photo", photos_index), adj.Unknown("point", points_index),
-                                     adj.Observed(xy, 5e-6), adj.Fixed(interiors)],
+    return terms.Term("collinearity", [terms.Unknown("photo", photos_index), terms.Unknown("point", points_index),
+                                     terms.Observed(xy, 5e-6), terms.Fixed(interiors)],
                     [f"o{n}" for n in range(len(xy))], "photo coordinates")
 
 
 def test_term_checks_its_observations():
-    with pytest.raises(adj.InputError, match="standard deviation"):
-        adj.Term("collinearity", [adj.Unknown("photo", [0]), adj.Unknown("point", [0]),
-                                  adj.Observed([[0.0, 0.0]], [[0.0, 1e-6]]), adj.Fixed([0.035, 0, 0])],
+    with pytest.raises(terms.InputError, match="standard deviation"):
+        terms.Term("collinearity", [terms.Unknown("photo", [0]), terms.Unknown("point", [0]),
+                                  terms.Observed([[0.0, 0.0]], [[0.0, 1e-6]]), terms.Fixed([0.035, 0, 0])],
                  ["o0"], "photo coordinates")
-    with pytest.raises(adj.InputError, match="not finite"):
-        adj.Term("collinearity", [adj.Unknown("photo", [0]), adj.Unknown("point", [0]),
-                                  adj.Observed([[np.nan, 0.0]], 1e-6), adj.Fixed([0.035, 0, 0])],
+    with pytest.raises(terms.InputError, match="not finite"):
+        terms.Term("collinearity", [terms.Unknown("photo", [0]), terms.Unknown("point", [0]),
+                                  terms.Observed([[np.nan, 0.0]], 1e-6), terms.Fixed([0.035, 0, 0])],
                  ["o0"], "photo coordinates")
     with pytest.raises(ValueError, match="needs Unknown"):
-        adj.Term("collinearity", [adj.Fixed([0.0] * 6), adj.Unknown("point", [0]),
-                                  adj.Observed([[0.0, 0.0]], 1e-6), adj.Fixed([0.035, 0, 0])], ["o0"])
+        terms.Term("collinearity", [terms.Fixed([0.0] * 6), terms.Unknown("point", [0]),
+                                  terms.Observed([[0.0, 0.0]], 1e-6), terms.Fixed([0.035, 0, 0])], ["o0"])
 
 
 def test_parallel_rays_are_a_named_singular_point():
@@ -151,25 +152,25 @@ def test_parallel_rays_are_a_named_singular_point():
     ext = m.exteriors()
     c1, c2 = ext[0, 3:], ext[1, 3:]
     bad = c2 + 2.0 * (c2 - c1)                           # beyond P2, on the base line
-    P = adj.Parameters(ext, np.vstack([m.points_array(), bad]), np.zeros((0, 4)),
+    P = terms.Parameters(ext, np.vstack([m.points_array(), bad]), np.zeros((0, 4)),
                        list(m.photo_ids), list(m.point_ids) + ["on the base"])
     xy_bad = np.array([-collinearity(ext[k], bad, np.zeros(2), m.interiors()[k])[0] for k in (0, 1)])
     k = np.r_[m.photo_index, 0, 1]
     j = np.r_[m.point_index, len(m.point_ids), len(m.point_ids)]
     xy = np.vstack([m.xy, xy_bad])
-    anchor = adj.Term("observed_exterior", [adj.Unknown("photo", np.arange(len(ext))), adj.Observed(ext)],
+    anchor = terms.Term("observed_exterior", [terms.Unknown("photo", np.arange(len(ext))), terms.Observed(ext)],
                       list(m.photo_ids), "minimal constraint")
-    scale = adj.Term("point_coordinates", [adj.Unknown("point", [0]), adj.Observed(m.points_array()[:1])],
+    scale = terms.Term("point_coordinates", [terms.Unknown("point", [0]), terms.Observed(m.points_array()[:1])],
                      ["p0"], "minimal constraint")
-    with pytest.raises(adj.SingularSystemError, match="'on the base' not determined"):
-        adj.iterate(P, [_term(j, xy, k, m.interiors()[k]), anchor, scale])
+    with pytest.raises(terms.SingularSystemError, match="'on the base' not determined"):
+        iterate.iterate(P, [_term(j, xy, k, m.interiors()[k]), anchor, scale])
 
 
 def test_duplicate_constraint_is_a_named_conflict():
     m, approx = small_network(seed=7)
     deck = next(c for c in m.control if c.name == "lander deck")
     twice = ControlItem("horizontal_line", deck.points[:2], name="deck edge level")
-    with pytest.raises(adj.ConstraintConflictError, match="deck edge level.*lander deck|lander deck.*deck edge"):
+    with pytest.raises(terms.ConstraintConflictError, match="deck edge level.*lander deck|lander deck.*deck edge"):
         build(m, approx, [twice]).adjust()
 
 
@@ -178,7 +179,7 @@ def test_contradicting_control_points_are_a_conflict():
     q = m.point_ids[3]
     one = ControlItem("control_point", (q,), value=tuple(m.object_points[q]), name="survey A")
     two = ControlItem("control_point", (q,), value=tuple(m.object_points[q] + 0.1), name="survey B")
-    with pytest.raises(adj.ConstraintConflictError, match="survey A"):
+    with pytest.raises(terms.ConstraintConflictError, match="survey A"):
         build(m, approx, [one, two]).adjust()
 
 
@@ -187,7 +188,7 @@ def test_vertical_angle_on_a_vertical_plane_is_redundant():
     m, approx = small_network(seed=9)
     rock = next(c for c in m.control if c.kind == "vertical_plane")
     angle = ControlItem("vertical_angle", rock.points[:3], name="angle on the face")
-    with pytest.raises(adj.ConstraintConflictError, match="'angle on the face', 'rock face'.*redundant"):
+    with pytest.raises(terms.ConstraintConflictError, match="'angle on the face', 'rock face'.*redundant"):
         build(m, approx, [angle]).adjust()
 
 
@@ -225,14 +226,14 @@ def test_progress_is_called_once_per_iteration():
 
 
 def test_engine_modules_stay_focused():
-    """The guide's ~600 lines per module; the old names stay importable from photolib.adjustment / bundle."""
+    """The guide's ~600 lines per module; the old names stay importable from photolib.adjust.iterate / bundle."""
     from pathlib import Path
     import photolib
     root = Path(photolib.__file__).parent
     for name in ("adjustment", "terms", "layout", "reduction", "bundle", "bundle_terms", "bundle_result",
                  "initial_values", "datum", "statistics"):
         assert len((root / f"{name}.py").read_text().splitlines()) <= 620, name
-    import photolib.bundle as bundle
+    
     for name in ("Layout", "Linearization", "ReducedSolution", "DenseSolution", "GlobalRows", "Term", "Unknown",
                  "linearize", "solve_dense", "solve_reduced", "weighted_square_sum", "residual_update", "iterate"):
         assert hasattr(adj, name), name

@@ -1,7 +1,7 @@
 """Any camera attitude: the bundle, resection and relative orientation at every attitude.
 
 The solvers carry a photo's attitude as R and correct it by the local
-increment R <- R(dtheta) R0 (photolib.attitude), so a camera looking along
+increment R <- R(dtheta) R0 (photolib.simultaneous.attitude), so a camera looking along
 +-X (phi = +-90 degrees, the omega-phi-kappa gimbal lock), straight up or
 straight down is as good as any other.  Scenes: a horizontal ring of 8
 stations around a level floor with a scale bar (the failure of issue 8),
@@ -13,11 +13,12 @@ scene turns about Z.
 import numpy as np
 import pytest
 
-from photolib import datum
-from photolib.bundle import Bundle
-from photolib.control import ControlItem
-from photolib.orientation import relative_orientation, resection
-from photolib.rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
+from photolib.simultaneous import datum
+from photolib.simultaneous.bundle import Bundle
+from photolib.model.control import ControlItem
+from photolib.simultaneous.relative import relative_orientation
+from photolib.simultaneous.resection import resection
+from photolib.model.rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
 
 INTERIOR = np.array([0.035, 0.0, 0.0])
 SIGMA = 2e-6                      # photo-coordinate standard deviation (m)
@@ -399,8 +400,9 @@ def test_report_and_result_file_say_gimbal_lock_and_give_R():
     """The adjust command's report and result file (photolib.report) on the ring at azimuth 0."""
     from types import SimpleNamespace
 
-    from photolib.project import format_json, project_from_mission, to_bundle
-    from photolib.report import bundle_report, bundle_result_dict
+    from photolib.project.files import format_json
+    from photolib.project.convert import project_from_mission, to_bundle
+    from photolib.report.bundle import bundle_report, bundle_result_dict
     rotations, stations, points = ring_scene(0.0)
     rng = np.random.default_rng(4)
     xy = np.vstack([photo_coordinates(R, C, points) for R, C in zip(rotations, stations)])

@@ -2,11 +2,12 @@
 import numpy as np
 import pytest
 
-from photolib import datum
-from photolib.adjustment import Layout
-from photolib.bundle import Bundle, BundleError, fit_circle, fit_sphere
-from photolib.control import ControlError, ControlItem
-from photolib.mission import simulate_mission
+from photolib.simultaneous import datum
+from photolib.adjust.layout import Layout
+from photolib.simultaneous.bundle import Bundle
+from photolib.simultaneous.bundle_terms import BundleError, fit_circle, fit_sphere
+from photolib.model.control import ControlError, ControlItem
+from photolib.simulation.mission import simulate_mission
 
 
 def similarity_fit(x, X):
@@ -302,7 +303,7 @@ def test_a_start_off_by_a_degree_and_ten_centimetres_reaches_the_solution(scene)
 
 def test_angles_alone_fix_nothing_and_are_adjusted_from_the_papers_path():
     """Known angles (Eq. (47)-(49)) fix no similarity: inner constraints hold all seven."""
-    from photolib.project import to_bundle
+    from photolib.project.convert import to_bundle
     from photolib.commands.simulate import bundle_project
     project, m = bundle_project("surface_angles")
     b = to_bundle(project)
@@ -321,7 +322,7 @@ def test_angles_alone_fix_nothing_and_are_adjusted_from_the_papers_path():
 
 def test_initial_values_fall_back_to_the_model_when_the_orientation_is_unusable(monkeypatch):
     """An absolute orientation whose parameters stay free (or are absurd) is not used: the unit-base model is."""
-    import photolib.absolute_orientation as ao
+    from photolib.sequential import absolute_orientation as ao
     m, control = _scene("surface_angles")
     real = ao.absolute_orientation
 
@@ -345,7 +346,7 @@ def test_initial_values_fall_back_to_the_model_when_the_orientation_is_unusable(
 
 def test_an_angle_near_pi_is_refused_before_solving_and_named():
     """Eq. (47) loses dF/dtheta = 2 L12 L13 sin(theta) at pi: refused with the item's name, not a datum error."""
-    from photolib.bundle import angle_band
+    from photolib.simultaneous.approach import angle_band
     m = simulate_mission(25, n_photos=4, n_points=40)
     straight = ("strut_2", "strut_1", "strut_3")             # apex on the strut: the true angle is pi
     observed = ControlItem("angle", straight, value=np.pi - 1e-3, sigma=1e-4, name="straight strut")
@@ -397,7 +398,7 @@ def test_inner_constraint_rows_follow_the_last_decisive_analysis(monkeypatch):
     params, terms, _ = Bundle.from_mission(m, control=items, approximations="truth").build()
     strategy = datum.InnerConstraints()
     layout = Layout(params, terms)
-    from photolib import adjustment as adj
+    from photolib.adjust import terms as adj
     lin = adj.linearize(params, layout, adj.zero_residuals(layout.terms))
     first = strategy.rows(lin, 1)
     decisive = datum.analyse(lin).decisive
@@ -416,6 +417,6 @@ def test_angle_statistics_report_each_kind():
     r = _bundle_with(m, items).adjust()
     kinds = {o.kind: list(o.labels) for o in r.statistics.observations}
     assert kinds["angle"] == ["strut angle"] and kinds["horizontal_angle"] == ["marker angle"]
-    from photolib.plot_bundle import KIND_COLOURS
-    from photolib.control import KINDS
+    from photolib.plots.bundle import KIND_COLOURS
+    from photolib.model.control import KINDS
     assert all(k in KIND_COLOURS for k in KINDS + ("photo coordinates",))

@@ -4,7 +4,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from photolib.bundle_result import BundleResult, sigma_from_variance
+from photolib.simultaneous.bundle_result import BundleResult, sigma_from_variance
 
 
 def _two_points(Q):

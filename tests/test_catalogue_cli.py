@@ -4,7 +4,8 @@ import json
 
 import pytest
 
-from photolib import catalogue, conditions
+from photolib import conditions as catalogue
+from photolib import conditions
 from photolib.symbolic import CATALOGUE, KINDS
 
 # Where the printed paper is wrong or incomplete (read from the paper):

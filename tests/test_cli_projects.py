@@ -17,7 +17,7 @@ import pytest
 
 from photolib.cli import main
 from photolib.commands import simulate as simulate_command
-from photolib.project import read_model, read_project
+from photolib.project.files import read_model, read_project
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"
@@ -76,7 +76,7 @@ def test_simulate_is_reproducible(tmp_path):
 
 def test_adjust_round_trip_reproduces_the_bundle_in_memory(surface):
     """simulate -> file -> adjust gives the numbers of Bundle.from_mission(...).adjust()."""
-    from photolib.bundle import Bundle
+    from photolib.simultaneous.bundle import Bundle
     project, folder = surface
     result = json.loads((folder / "result.json").read_text())
     mission, control = simulate_command.bundle_mission("surface", 0)
@@ -162,7 +162,7 @@ ORIENT_SCENE = "model_horizontal_angle_side_along_Y_apex_origin"
 
 
 def test_orient_round_trip_reproduces_absolute_orientation_in_memory(tmp_path):
-    from photolib.absolute_orientation import absolute_orientation
+    from photolib.sequential.absolute_orientation import absolute_orientation
     model_file = simulate(tmp_path, ORIENT_SCENE)
     before = digest(model_file)
     out = tmp_path / "result.json"
@@ -305,7 +305,7 @@ def _documented_files():
 
 
 def test_the_complete_examples_of_the_format_page_are_valid(tmp_path):
-    from photolib.project import validate_model, validate_project
+    from photolib.project.validate import validate_model, validate_project
     documented = _documented_files()
     assert {d["format"] for d in documented} == {"photolib-project", "photolib-model"}
     for data in documented:

@@ -14,8 +14,8 @@ import pytest
 import sympy as sp
 
 from photolib import conditions
-from photolib.rotation import (rotation_about_line, rotation_kappa, rotation_omega,
-                               rotation_opk, rotation_phi)
+from photolib.model.rotation import (rotation_about_line, rotation_kappa, rotation_omega, rotation_opk,
+                                     rotation_phi)
 from photolib.symbolic import CATALOGUE, entry
 from photolib.symbolic import lines as symbolic_lines
 
@@ -531,7 +531,7 @@ def test_level_increment_form_equals_its_base_form_at_dtheta_0(name, rng):
 
 def test_eq1_increment_form_holds_for_the_true_similarity_at_any_attitude(rng):
     """Eq. (1) with R = R(dtheta) R0: zero for X = s R x + C, R0 any attitude (also phi = 90 deg)."""
-    from photolib.rotation import apply_rotation_increment, rotation_opk
+    from photolib.model.rotation import apply_rotation_increment, rotation_opk
     f = conditions.function("absolute_control_increment")
     for R0 in [rotation_opk(*rng.uniform(-np.pi, np.pi, 3)) for _ in range(5)] + [rotation_opk(0.3, np.pi / 2, 1.0)]:
         dtheta, s, C = rng.uniform(-0.5, 0.5, 3), rng.uniform(0.5, 2.0), rng.uniform(-10, 10, 3)

@@ -2,14 +2,15 @@
 import numpy as np
 import pytest
 
-from photolib import adjustment as adj
-from photolib import datum
-from photolib.bundle import Bundle
-from photolib.control import ControlItem
+from photolib.adjust import reduction
+from photolib.adjust import terms
+from photolib.simultaneous import datum
+from photolib.simultaneous.bundle import Bundle
+from photolib.model.control import ControlItem
 from photolib.generated import datum as similarity
 from photolib.generated.collinearity import collinearity_increment
-from photolib.mission import simulate_mission
-from photolib.rotation import opk_from_matrix, rotation_opk
+from photolib.simulation.mission import simulate_mission
+from photolib.model.rotation import opk_from_matrix, rotation_opk
 
 MISSION = simulate_mission(31, n_photos=4, n_points=15, sigma_photo=0.0)
 BY_NAME = {c.name: c for c in MISSION.control}
@@ -44,7 +45,7 @@ def photo_increments_under(orientation, P, centre):
 
 def test_datum_matrix_matches_a_finite_similarity():
     rng = np.random.default_rng(0)
-    P = adj.Parameters(MISSION.exteriors() + rng.normal(0, 0.01, (4, 6)), MISSION.points_array()[:5],
+    P = terms.Parameters(MISSION.exteriors() + rng.normal(0, 0.01, (4, 6)), MISSION.points_array()[:5],
                        np.array([[0.5, 0.2, 0.1, 0.3], [0.1, 0.2, 0.3, 0.4]]), shape_kinds=["sphere", "circle"])
     centre, size = datum.centre_and_size(P)
     G = datum.datum_matrix(P, centre, size)
@@ -72,7 +73,7 @@ def test_collinearity_is_blind_to_every_similarity():
     rng = np.random.default_rng(1)
     ext = MISSION.exteriors()[MISSION.photo_index] + rng.normal(0, 0.01, (MISSION.n_observations, 6))
     X = MISSION.points_array()[MISSION.point_index] + rng.normal(0, 0.05, (MISSION.n_observations, 3))
-    P = adj.Parameters(ext, X, np.zeros((0, 4)))
+    P = terms.Parameters(ext, X, np.zeros((0, 4)))
     G = datum.datum_matrix(P)
     increments = np.column_stack([np.zeros((len(ext), 3)), ext[:, 3:]])     # the adjustment's photo unknowns
     _, J = collinearity_increment(increments, X, MISSION.xy, MISSION.interiors()[MISSION.photo_index],
@@ -237,12 +238,12 @@ def _rough(m, seed=3, angle=6e-3, station=3e-2, point=1.5e-2):
 
 def _count_solves(monkeypatch):
     calls = []
-    original = adj.ReducedSolution.__init__
+    original = reduction.ReducedSolution.__init__
 
     def counting(self, *args, **kwargs):
         calls.append(1)
         original(self, *args, **kwargs)
-    monkeypatch.setattr(adj.ReducedSolution, "__init__", counting)
+    monkeypatch.setattr(reduction.ReducedSolution, "__init__", counting)
     return calls
 
 

@@ -1,14 +1,15 @@
-"""Which of the seven parameters each control set determines (photolib.determinability)."""
+"""Which of the seven parameters each control set determines (photolib.sequential.determinability)."""
 import json
 import math
 
 import numpy as np
 import pytest
 
-from photolib import determinability as dt
+from photolib.sequential import determinability as dt
+from photolib.sequential import paper
 from photolib.cli import main
-from photolib.control import ControlItem
-from photolib.simulate import case_scene
+from photolib.model.control import ControlItem
+from photolib.simulation.stereo import case_scene
 
 ROT = ("omega", "phi", "kappa")
 LEVEL = ["omega", "phi"]
@@ -55,7 +56,7 @@ BRIEF_NAMES = ["one_known_distance", "one_vertical_plane", "vertical_plane_paral
 
 @pytest.fixture(scope="module")
 def table():
-    return {r["case"]: r for r in dt.paper_cases(seed=0)}
+    return {r["case"]: r for r in paper.paper_cases(seed=0)}
 
 
 @pytest.mark.parametrize("case", list(EXPECTED))
@@ -74,7 +75,7 @@ def test_rank_and_determined_parameters(table, case):
 def test_ranks_do_not_depend_on_the_scene_seed(seed):
     for case in ("one_vertical_plane", "two_nonparallel_vertical_planes", "one_horizontal_line",
                  "horizontal_angle_side_along_Y_apex_origin", "two_full_control_points"):
-        assert dt.analyse_case(case, seed)[0].rank == EXPECTED[case][0]
+        assert paper.analyse_case(case, seed)[0].rank == EXPECTED[case][0]
 
 
 def test_free_directions_in_words(table):
@@ -90,7 +91,7 @@ def test_free_directions_in_words(table):
 
 
 def test_one_vertical_plane_fixes_the_rotation_about_its_horizontal_trace():
-    d, m = dt.analyse_case("one_vertical_plane", 0)
+    d, m = paper.analyse_case("one_vertical_plane", 0)
     n = m.scene.features["rock_face_1"]["normal"]
     trace = np.cross(n, [0.0, 0.0, 1.0])                   # horizontal, in the plane
     free_rotations = d.null_space[1:4]
@@ -103,8 +104,8 @@ def test_one_vertical_plane_fixes_the_rotation_about_its_horizontal_trace():
 
 def test_free_directions_are_symmetries_of_the_control():
     """Moving the true scene along a free direction keeps the conditions; along a fixed one it breaks them."""
-    from photolib.rotation import rotation_about_line
-    d, m = dt.analyse_case("one_horizontal_line", 0)
+    from photolib.model.rotation import rotation_about_line
+    d, m = paper.analyse_case("one_horizontal_line", 0)
     P = np.array([m.scene.object_points[p] for p in m.items[0].points])
     for axis, kept in (((0, 0, 1), True), ((1, 0, 0), True), ((0, 1, 0), False)):   # the line runs along X
         Q = P @ rotation_about_line(axis, 0.3).T
@@ -112,7 +113,7 @@ def test_free_directions_are_symmetries_of_the_control():
 
 
 def test_the_reference_point_is_the_control_point_centroid():
-    d, _ = dt.analyse_case("one_full_control_point", 0)
+    d, _ = paper.analyse_case("one_full_control_point", 0)
     m = case_scene("one_full_control_point", 0)
     assert np.allclose(d.origin, m.scene.object_points["T01"])
     assert d.determined == ["Cx", "Cy", "Cz"]          # with O at the point, translations are not mixed in
@@ -140,7 +141,7 @@ def test_analyse_accepts_items_directly():
 
 
 def test_analyse_bad_input():
-    from photolib.control import ControlError
+    from photolib.model.control import ControlError
     pts = {"a": (0, 0, 0), "b": (1, 0, 0), "c": (0, 1, math.nan)}
     with pytest.raises(ControlError, match="unknown point id 'zz'"):
         dt.analyse([ControlItem("horizontal_plane", ("a", "b", "zz"), name="deck")], pts)
@@ -151,7 +152,7 @@ def test_analyse_bad_input():
 
 
 def test_equivalences_and_claims():
-    checks = {c["claim"]: c for c in dt.equivalences(seed=0)}
+    checks = {c["claim"]: c for c in paper.equivalences(seed=0)}
     contains = checks.pop("a horizontal line = a vertical plane CONTAINING it")
     assert not contains["holds"] and contains["sense"] == "same rank, different fixed subspace"
     assert contains["ranks"] == [1, 1] and contains["subspace_gap"] > 0.5

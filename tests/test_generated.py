@@ -17,7 +17,7 @@ import pytest
 import sympy as sp
 
 from photolib import conditions
-from photolib.rotation import apply_rotation_increment, rotation_opk
+from photolib.model.rotation import apply_rotation_increment, rotation_opk
 from photolib.symbolic import CATALOGUE, entry
 
 NAMES = [c.name for c in CATALOGUE]

@@ -1,9 +1,9 @@
-"""The shared fits of photolib.geometry: exact on exact data, clear errors on bad data."""
+"""The shared fits of photolib.model.geometry: exact on exact data, clear errors on bad data."""
 import numpy as np
 import pytest
 
-from photolib import geometry
-from photolib.rotation import rotation_opk
+from photolib.model import geometry
+from photolib.model.rotation import rotation_opk
 
 
 def test_fit_plane_and_line_recover_exact_geometry(rng):

@@ -16,7 +16,9 @@ from pathlib import Path
 
 import pytest
 
-from photolib.project import ProjectError, read_model, read_project, validate_model, validate_project
+from photolib.project.checks import ProjectError
+from photolib.project.files import read_model, read_project
+from photolib.project.validate import validate_model, validate_project
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -445,7 +447,7 @@ def test_an_unexpected_validation_failure_is_exit_2_without_a_traceback(tmp_path
     """Whatever the validation might raise, the command says so in one line (the class cannot crash)."""
     script = textwrap.dedent(f"""
         import sys
-        import photolib.project_validate as validation
+        import photolib.project as validation
         def broken(*args, **kwargs):
             raise TypeError("unhashable type: 'list'")
         validation._units = broken

@@ -10,7 +10,7 @@ SYMPY_LOADED = "sorted(m for m in sys.modules if m == 'sympy' or m.startswith('s
 RUN_WITHOUT_SYMPY = f"""
 import contextlib, io, json, sys
 import numpy as np
-import photolib, photolib.conditions, photolib.catalogue, photolib.rotation, photolib.control
+import photolib, photolib.conditions, photolib.conditions, photolib.model.rotation, photolib.model.control
 from photolib import catalogue, cli, conditions, rotation
 
 checks = {{}}

@@ -1,4 +1,4 @@
-"""The paper's approximations bring all the control to bear (photolib.initial_values).
+"""The paper's approximations bring all the control to bear (photolib.simultaneous.initial_values).
 
 The whole block is built in the model frame of the first pair and oriented
 once with all its control (Eq. (1)), so that (a) a ring whose best pair sees
@@ -11,10 +11,10 @@ import itertools
 import numpy as np
 import pytest
 
-from photolib.bundle import Bundle
-from photolib.control import ControlItem
-from photolib.mission import look_at, ring_mission
-from photolib.orientation import project
+from photolib.simultaneous.bundle import Bundle
+from photolib.model.control import ControlItem
+from photolib.simulation.mission import look_at, ring_mission
+from photolib.simultaneous.rays import project
 
 
 def test_a_ring_whose_best_pair_sees_no_control_starts_at_scale_and_level():
@@ -89,8 +89,8 @@ def test_exact_holds_converge_and_are_the_limit_of_soft_ones(ids, parts):
 
 def test_a_photo_turned_to_phi_90_degrees_keeps_its_rotation_matrix(monkeypatch):
     """The block's orientation puts a photo at gimbal lock: its attitude is composed as matrices (M R^T)."""
-    import photolib.initial_values as iv
-    from photolib.rotation import rotation_opk
+    import photolib.simultaneous.initial_values as iv
+    from photolib.model.rotation import rotation_opk
     lock = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])    # R_phi(90 deg) exactly
     seen = {}
 

@@ -1,10 +1,10 @@
-"""Simulated surface missions (photolib.mission)."""
+"""Simulated surface missions (photolib.simulation.mission)."""
 import numpy as np
 import pytest
 
-from photolib.control import ControlItem
-from photolib.mission import FRAME, mission_arrays, simulate_mission
-from photolib.orientation import in_front, project, rotation_matrices
+from photolib.model.control import ControlItem
+from photolib.simulation.mission import FRAME, mission_arrays, simulate_mission
+from photolib.simultaneous.rays import in_front, project, rotation_matrices
 
 
 @pytest.fixture(scope="module")

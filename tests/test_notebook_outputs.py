@@ -35,7 +35,7 @@ This test reads only the .ipynb JSON (no kernel) and fails on:
 Scanned: stream text, and the ``text/plain`` and ``text/markdown`` parts of
 display data and execute results (the parts nbval compares).  The notebooks'
 sources must not name a figures folder themselves: they use
-:func:`photolib.plotting.book_figures_dir`.
+:func:`photolib.plots.common.book_figures_dir`.
 """
 import json
 import re
@@ -205,7 +205,7 @@ def test_figures_need_matplotlib_inline_and_their_image():
 
 
 def test_book_figures_go_to_build_unless_asked(monkeypatch, tmp_path):
-    from photolib.plotting import FIGURES_DIR_VARIABLE, book_figures_dir
+    from photolib.plots.common import FIGURES_DIR_VARIABLE, book_figures_dir
     monkeypatch.delenv(FIGURES_DIR_VARIABLE, raising=False)
     assert book_figures_dir() == Path("..") / "build" / "figures"
     assert book_figures_dir(tmp_path) == tmp_path / "build" / "figures"
@@ -223,7 +223,7 @@ def test_the_tour_writes_its_figures_into_build_by_default():
 
 def test_save_figure_without_a_folder_writes_into_build(monkeypatch, tmp_path):
     import matplotlib.pyplot as plt
-    from photolib.plotting import FIGURES_DIR_VARIABLE, save_figure
+    from photolib.plots.common import FIGURES_DIR_VARIABLE, save_figure
     monkeypatch.delenv(FIGURES_DIR_VARIABLE, raising=False)
     monkeypatch.chdir(tmp_path)
     fig = plt.figure()

@@ -9,10 +9,11 @@ import math
 
 import pytest
 
-from photolib.project import (
-    ProjectError, load_json, read_any, read_model, read_project, validate_project,
-    write_json_atomic, write_text_atomic, ModelProject, Project,
-)
+from photolib.project.checks import ProjectError
+from photolib.project.files import (load_json, read_any, read_model, read_project, write_json_atomic,
+                                    write_text_atomic)
+from photolib.project.validate import validate_project
+from photolib.project.format import ModelProject, Project
 
 
 def small_project():

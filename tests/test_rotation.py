@@ -1,12 +1,12 @@
-"""The paper's rotations and their conventions (photolib/rotation.py)."""
+"""The paper's rotations and their conventions (photolib/model/rotation.py)."""
 import numpy as np
 import pytest
 import sympy as sp
 
-from photolib import rotation
-from photolib.rotation import (axis_angle_from_matrix, is_rotation, opk_from_matrix,
-                               rotation_about_line, rotation_kappa, rotation_omega,
-                               rotation_opk, rotation_phi)
+from photolib.model import rotation
+from photolib.model.rotation import (axis_angle_from_matrix, is_rotation, opk_from_matrix,
+                                     rotation_about_line, rotation_kappa, rotation_omega, rotation_opk,
+                                     rotation_phi)
 from photolib.symbolic import rotation as symbolic
 
 TOL = 1e-13

@@ -1,12 +1,12 @@
-"""The simulated surface scenes and stereo models (photolib.simulate)."""
+"""The simulated surface scenes and stereo models (photolib.simulation.stereo)."""
 import math
 
 import numpy as np
 import pytest
 
-from photolib import simulate
-from photolib.control import MIN_POINTS, ControlItem
-from photolib.rotation import is_rotation
+from photolib.simulation import stereo as simulate
+from photolib.model.control import MIN_POINTS, ControlItem
+from photolib.model.rotation import is_rotation
 
 
 def _P(scene, item):

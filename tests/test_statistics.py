@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from photolib import statistics as st
-from photolib.bundle import Bundle
-from photolib.control import ControlItem
-from photolib.mission import simulate_mission
+from photolib.adjust import statistics as st
+from photolib.simultaneous.bundle import Bundle
+from photolib.model.control import ControlItem
+from photolib.simulation.mission import simulate_mission
 
 # ---------------------------------------------------------------------------- distributions
 

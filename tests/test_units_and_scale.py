@@ -14,11 +14,14 @@ from functools import lru_cache
 import numpy as np
 import pytest
 
-from photolib import project as pj
-from photolib.adjustment import ConstraintConflictError
-from photolib.rotation import rotation_opk
+from photolib.project import convert
+from photolib.project import files
+from photolib.project import format as project_format
+from photolib.project import validate
+from photolib.adjust.terms import ConstraintConflictError
+from photolib.model.rotation import rotation_opk
 
-EXAMPLE = pj.load_json("examples/surface.json")
+EXAMPLE = files.load_json("examples/surface.json")
 LENGTH_KINDS = ("distance", "sphere", "circle", "control_point")   # the kinds whose value is a length
 
 
@@ -52,9 +55,9 @@ def scaled(data, factor):
 
 
 def adjust(data):
-    project = pj.validate_project(data, source="test")
-    bundle = pj.to_bundle(project)
-    return bundle.adjust(datum=pj.bundle_datum(project.options["datum"]), max_iterations=20,
+    project = validate.validate_project(data, source="test")
+    bundle = convert.to_bundle(project)
+    return bundle.adjust(datum=convert.bundle_datum(project.options["datum"]), max_iterations=20,
                          tolerance=project.options["tolerance"], statistics=False)
 
 
@@ -87,8 +90,8 @@ def test_a_scaled_network_gives_the_same_s0_and_scaled_coordinates(factor):
 
 @pytest.mark.parametrize("factor", [1e-2, 1e2])
 def test_the_dense_reference_solver_is_unit_free_too(factor):
-    project = pj.validate_project(scaled(EXAMPLE, factor), source="test")
-    result = pj.to_bundle(project).adjust(tolerance=1e-8, dense=True, statistics=False)
+    project = validate.validate_project(scaled(EXAMPLE, factor), source="test")
+    result = convert.to_bundle(project).adjust(tolerance=1e-8, dense=True, statistics=False)
     assert_same_network(result, factor)
 
 
@@ -96,7 +99,7 @@ def test_the_dense_reference_solver_is_unit_free_too(factor):
 def test_a_network_relabelled_in_other_units_is_the_same_network(unit):
     data = copy.deepcopy(EXAMPLE)
     data["units"]["length"] = unit
-    assert_same_network(adjust(data), pj.LENGTH_UNITS[unit])
+    assert_same_network(adjust(data), project_format.LENGTH_UNITS[unit])
 
 
 @pytest.mark.parametrize("sigma", [2e-5, 1e-5])
@@ -206,13 +209,14 @@ def test_a_full_control_point_seen_on_one_photo_works(factor, sigma, shift):
 
 def test_the_sensitivity_of_a_condition_to_its_observations_is_judged_unit_free():
     """A Q A^T of a control point with tiny sigmas (det 1e-330) is regular; dF/dl = 0 is still caught."""
-    from photolib import adjustment as adj
-    from photolib.terms import _insensitive
-    params = adj.Parameters(np.zeros((0, 6)), np.array([[1.0, 2.0, 3.0]]), np.zeros((0, 4)), [], ["q"])
-    term = adj.Term("point_coordinates", [adj.Unknown("point", [0]), adj.Observed([[1.0, 2.0, 3.0]], 1e-110)],
+    from photolib.adjust import layout as adjust_layout
+    from photolib.adjust import terms
+    from photolib.adjust.terms import _insensitive
+    params = terms.Parameters(np.zeros((0, 6)), np.array([[1.0, 2.0, 3.0]]), np.zeros((0, 4)), [], ["q"])
+    term = terms.Term("point_coordinates", [terms.Unknown("point", [0]), terms.Observed([[1.0, 2.0, 3.0]], 1e-110)],
                     ["tiny sigma"], "control point")
-    layout = adj.Layout(params, [term])
-    lin = adj.linearize(params, layout, adj.zero_residuals(layout.terms))
+    layout = adjust_layout.Layout(params, [term])
+    lin = terms.linearize(params, layout, terms.zero_residuals(layout.terms))
     assert np.isfinite(lin.terms[0].W).all()
     AQA = np.array([[[1e-30, 0.0], [0.0, 0.0]], [[2.0, 2.0], [2.0, 2.0]], [[1e-200, 0.0], [0.0, 1e-200]]])
     assert list(_insensitive(AQA)) == [True, True, False]
@@ -220,7 +224,7 @@ def test_the_sensitivity_of_a_condition_to_its_observations_is_judged_unit_free(
 
 # ---------------------------------------------------------------------------- the sequential system
 
-MODEL = pj.load_json("examples/model_surface.json")
+MODEL = files.load_json("examples/model_surface.json")
 
 
 @lru_cache(maxsize=None)
@@ -233,7 +237,7 @@ def _orient(factor=1.0, unit="m"):
             for key in ("value", "sigma"):
                 if key in item:
                     item[key] = _scale(item[key], factor)
-    return orient(pj.validate_model(data, source="test"))
+    return orient(validate.validate_model(data, source="test"))
 
 
 @pytest.mark.parametrize("factor, unit", [(1e-3, "m"), (0.03, "m"), (1e3, "m"), (1.0, "mm"), (1.0, "km"),
@@ -268,7 +272,7 @@ def test_the_absolute_orientation_works_for_every_model_sigma_scaled_with_its_da
     the old absolute dead-column test (1e-14 of the largest) called s and the angles undetermined."""
     from photolib.commands.orient import orient
     data, factor = _model_scaled_with_its_sigma(sigma)
-    ref, result = _orient(), orient(pj.validate_model(data, source="test"))
+    ref, result = _orient(), orient(validate.validate_model(data, source="test"))
     assert result.redundancy == ref.redundancy and result.status == ref.status
     assert result.sigma0 == pytest.approx(ref.sigma0, rel=1e-9)
     assert result.parameters["s"] == pytest.approx(ref.parameters["s"], rel=1e-9)
@@ -276,11 +280,11 @@ def test_the_absolute_orientation_works_for_every_model_sigma_scaled_with_its_da
 
 def test_a_model_sigma_larger_than_a_line_says_so_naming_the_line():
     from photolib.commands.orient import orient
-    from photolib.control import ControlError
+    from photolib.model.control import ControlError
     data = copy.deepcopy(MODEL)
     data["sigma"] = 1.0                 # larger than the gnomon: its points cannot define its direction
     with pytest.raises(ControlError, match=r"'gnomon'.*spread less than 3 standard deviations"):
-        orient(pj.validate_model(data, source="test"))
+        orient(validate.validate_model(data, source="test"))
 
 
 @lru_cache(maxsize=None)

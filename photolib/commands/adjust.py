@@ -2,7 +2,7 @@
 
 Checks the output paths and reads and validates the ``photolib-project``
 file (every error at once, exit code 2) before anything is computed, runs
-the bundle adjustment with its relative control (photolib.bundle), writes
+the bundle adjustment with its relative control (photolib.simultaneous.bundle), writes
 the requested outputs (``--report`` Markdown, ``--out`` JSON, ``--figures``
 PNGs; ``-`` is standard output), all of them or none, and then prints the
 report.  A failure of the computation is a clean message naming what
@@ -98,7 +98,7 @@ def read_input(reader, source, show_traceback=False):
     raises (a bug, or memory) is still a clean message and exit code 2.
     """
     from ..cli import say
-    from ..project import ProjectError
+    from ..project.checks import ProjectError
     try:
         return reader(source), None
     except ProjectError as exc:
@@ -114,8 +114,8 @@ def read_input(reader, source, show_traceback=False):
 
 
 def plan(args, source):
-    """The checked outputs of ``args`` (photolib.output_files.plan_outputs); OutputError when unusable."""
-    from ..output_files import plan_outputs
+    """The checked outputs of ``args`` (photolib.project.outputs.plan_outputs); OutputError when unusable."""
+    from ..project.outputs import plan_outputs
     return plan_outputs({"--report": args.report, "--out": args.out}, figures=args.figures, protect=[source])
 
 
@@ -127,7 +127,7 @@ def usage_error(exc):
 
 def collect_outputs(plan_, report, result_dict, figures):
     """({option: content}, {figure name: PNG bytes}) of the outputs planned."""
-    from ..project import format_json
+    from ..project.files import format_json
     contents = {}
     if "--report" in plan_.files:
         contents["--report"] = report.to_markdown()
@@ -138,7 +138,7 @@ def collect_outputs(plan_, report, result_dict, figures):
 
 def write_all(source, plan_, contents, figures, args):
     """Write the planned files all together, then print to standard output; the exit code."""
-    from ..output_files import write_planned
+    from ..project.outputs import write_planned
     try:
         written = write_planned(plan_, contents, figures)
     except OSError as exc:
@@ -189,9 +189,11 @@ def needs_approximations(project):
 
 
 def run(args):
-    from ..output_files import OutputError
-    from ..project import bundle_datum, read_project, to_bundle
-    from ..report import bundle_figures, bundle_report, bundle_result_dict
+    from ..project.outputs import OutputError
+    from ..project.convert import bundle_datum, to_bundle
+    from ..project.files import read_project
+    from ..report.figures import bundle_figures
+    from ..report.bundle import bundle_report, bundle_result_dict
     source = args.project
     try:
         outputs = plan(args, source)
@@ -233,6 +235,6 @@ def run(args):
 
 
 def _stalled_words(result):
-    from ..report import stalled
+    from ..report.bundle import stalled
     return (", to the attainable precision: the corrections stopped decreasing above the tolerance"
             if stalled(result) else "")

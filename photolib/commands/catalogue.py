@@ -1,7 +1,7 @@
 """``python -m photolib catalogue [--json]``: the catalogue of condition equations."""
 import json
 
-from ..catalogue import entries, format_table
+from ..conditions import entries, format_table
 
 HELP = "print the catalogue of the paper's condition equations (--json for a list)"
 

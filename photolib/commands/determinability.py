@@ -1,7 +1,7 @@
 """``python -m photolib determinability [--json] [--seed N] [--equivalences]``: what each case of the paper determines."""
 import json
 
-from ..determinability import equivalences, format_table, paper_cases
+from ..sequential.paper import equivalences, format_table, paper_cases
 
 HELP = "print which of the seven absolute-orientation parameters each case of the paper determines (--json for a list)"
 

@@ -2,7 +2,7 @@
 
 Reads and validates the ``photolib-model`` file (exit code 2 on errors),
 solves Eq. (1) X = s R x + C for the seven parameters from the relative
-control (photolib.absolute_orientation), says which the control determines
+control (photolib.sequential.absolute_orientation), says which the control determines
 and which are held, prints the report and writes the requested outputs,
 all of them or none.  A failure of the computation exits with code 1.
 """
@@ -20,22 +20,23 @@ def add_arguments(parser):
 
 
 def stereo_of(model):
-    """The model as photolib.absolute_orientation takes it (model points, camera stations, sigma)."""
+    """The model as photolib.sequential.absolute_orientation takes it (model points, camera stations, sigma)."""
     points = {p.id: list(p.xyz) for p in model.model_points if not p.camera_station}
     cameras = {p.id: list(p.xyz) for p in model.model_points if p.camera_station}
     return SimpleNamespace(model_points=points, camera_stations=cameras, sigma=model.sigma)
 
 
 def orient(model):
-    """The OrientationResult of a validated :class:`photolib.project.ModelProject`."""
-    from ..absolute_orientation import absolute_orientation
+    """The OrientationResult of a validated :class:`photolib.project.format.ModelProject`."""
+    from ..sequential.absolute_orientation import absolute_orientation
     return absolute_orientation(stereo_of(model), model.control, sigma=model.sigma, up=model.options.get("up"))
 
 
 def run(args):
-    from ..output_files import OutputError
-    from ..project import read_model
-    from ..report import orientation_figures, orientation_report, orientation_result_dict
+    from ..project.outputs import OutputError
+    from ..project.files import read_model
+    from ..report.figures import orientation_figures
+    from ..report.orientation import orientation_report, orientation_result_dict
     source = args.model
     try:
         outputs = plan(args, source)

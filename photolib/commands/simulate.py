@@ -1,9 +1,9 @@
 """``python -m photolib simulate SCENE --out FILE [--seed N]``: the notebooks' scenes as project files.
 
 Bundle scenes (``photolib-project``, for ``adjust``) come from
-:func:`photolib.mission.simulate_mission` (written without approximations
+:func:`photolib.simulation.mission.simulate_mission` (written without approximations
 by default, ``--approximations rough`` adds rough ones); stereo-model scenes
-(``photolib-model``, for ``orient``) from :mod:`photolib.simulate`, one per
+(``photolib-model``, for ``orient``) from :mod:`photolib.simulation.stereo`, one per
 case of the paper.  ``--list`` lists them.  The file is validated before it
 is written, and written completely or not at all.
 """
@@ -11,7 +11,7 @@ import sys
 
 HELP = "write a simulated scene as a project file (--list lists the scenes)"
 
-#: model-coordinate noise of the written stereo models (photo coordinates: photolib.mission.SIGMA_PHOTO)
+#: model-coordinate noise of the written stereo models (photo coordinates: photolib.simulation.mission.SIGMA_PHOTO)
 MODEL_NOISE = 0.001            # model units (the models are about 5 to 50 units across)
 
 # each bundle scene: description, the control kinds it keeps (None: all), and what it adds
@@ -48,7 +48,7 @@ def _with_vertical_angle(control, points):
     """
     import numpy as np
     from dataclasses import replace
-    from ..control import ControlItem
+    from ..model.control import ControlItem
     out = []
     for item in control:
         if item.kind == "vertical_plane" and len(item.points) >= 5:
@@ -70,7 +70,7 @@ MODEL_SURFACE_CONTROL = ("base", "gnomon_length", "gnomon", "leg_1", "rock_face_
 
 
 def _model_scenes():
-    from ..simulate import CASES
+    from ..simulation.stereo import CASES
     scenes = {"model_surface": "the lander scene as one stereo model: distances, lines, planes, a horizontal angle "
                                "with a side along Y, shapes, an angle and the apex as origin"}
     scenes.update({f"model_{name}": f"{name.replace('_', ' ')}: {what}" for name, (what, _) in CASES.items()})
@@ -115,8 +115,8 @@ def rough_approximations(mission, seed=0):
 
 def bundle_mission(name, seed=0):
     """The simulated Mission of bundle scene ``name`` and the control items it keeps."""
-    from ..control import ControlItem
-    from ..mission import simulate_mission
+    from ..model.control import ControlItem
+    from ..simulation.mission import simulate_mission
     _, kinds, extras = BUNDLE_SCENES[name]
     mission = simulate_mission(seed=seed, n_photos=6, n_points=60)
     if "blunder" in extras:
@@ -131,13 +131,14 @@ def bundle_mission(name, seed=0):
 
 
 def bundle_project(name, seed=0, approximations="none"):
-    """The :class:`photolib.project.Project` of bundle scene ``name`` and its Mission.
+    """The :class:`photolib.project.format.Project` of bundle scene ``name`` and its Mission.
 
     ``approximations`` "none" (the adjustment finds its own, the paper's
     way: relative orientation, sequential absolute orientation, resection,
     intersection) or "rough" (:func:`rough_approximations`).
     """
-    from ..project import DatumChoice, project_from_mission
+    from ..project.format import DatumChoice
+    from ..project.convert import project_from_mission
     mission, control = bundle_mission(name, seed)
     what, _, extras = BUNDLE_SCENES[name]
     title = f"simulated scene {name!r} (seed {seed}): {what}"
@@ -149,9 +150,9 @@ def bundle_project(name, seed=0, approximations="none"):
 
 
 def model_project(name, seed=0):
-    """The :class:`photolib.project.ModelProject` of model scene ``name``."""
-    from ..project import model_from_stereo
-    from ..simulate import case_scene, stereo_model, surface_scene
+    """The :class:`photolib.project.format.ModelProject` of model scene ``name``."""
+    from ..project.convert import model_from_stereo
+    from ..simulation.stereo import case_scene, stereo_model, surface_scene
     case = name[len("model_"):]
     if case == "surface":
         scene = surface_scene(seed)
@@ -164,7 +165,8 @@ def model_project(name, seed=0):
 
 def scene_dict(name, seed=0, approximations="none"):
     """The JSON-ready dict of scene ``name``, validated."""
-    from ..project import model_to_dict, project_to_dict, validate_model, validate_project
+    from ..project.convert import model_to_dict, project_to_dict
+    from ..project.validate import validate_model, validate_project
     if name in BUNDLE_SCENES:
         data = project_to_dict(bundle_project(name, seed, approximations)[0])
         validate_project(data, source=f"scene {name}")
@@ -188,8 +190,9 @@ def run(args):
     if not args.out:
         print("simulate: --out FILE is required", file=sys.stderr)
         return 2
-    from ..output_files import OutputError, plan_outputs, write_planned
-    from ..project import ProjectError, format_json
+    from ..project.outputs import OutputError, plan_outputs, write_planned
+    from ..project.checks import ProjectError
+    from ..project.files import format_json
     try:
         plan = plan_outputs({"--out": args.out})
     except OutputError as exc:

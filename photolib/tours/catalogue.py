@@ -2,8 +2,8 @@
 import numpy as np
 
 from .. import conditions
-from ..catalogue import entries
-from ..rotation import rotation_opk
+from ..conditions import entries
+from ..model.rotation import rotation_opk
 
 ORDER = 0
 TITLE = "Catalogue of condition equations (Eq. 1-54)"

@@ -3,11 +3,11 @@ import math
 
 import numpy as np
 
-from ..absolute_orientation import absolute_orientation
-from ..control import ControlError
-from ..determinability import equivalences, paper_cases
-from ..sequential import CASE_FUNCTIONS, case_truth, solve_case
-from ..simulate import CASES, case_scene
+from ..sequential.absolute_orientation import absolute_orientation
+from ..model.control import ControlError
+from ..sequential.paper import equivalences, paper_cases
+from ..sequential.cases import CASE_FUNCTIONS, case_truth, solve_case
+from ..simulation.stereo import CASES, case_scene
 
 ORDER = 10
 TITLE = "Sequential system: absolute orientation from relative control (Eq. 1-25)"
@@ -74,7 +74,7 @@ def _figures(figures_dir, table):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from ..plot_sequential import determinability_heatmap, singular_values_plot
+    from ..plots.sequential import determinability_heatmap, singular_values_plot
     fig, ax = plt.subplots(figsize=(8.5, 0.3 * len(table) + 1.8))
     determinability_heatmap(table, ax)
     fig.tight_layout()

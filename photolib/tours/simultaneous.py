@@ -1,9 +1,9 @@
 """Tour section: the simultaneous system (bundle with relative control), Eq. (26)-(54)."""
 import numpy as np
 
-from ..bundle import Bundle
-from ..geometry import best_similarity
-from ..mission import simulate_mission
+from ..simultaneous.bundle import Bundle
+from ..model.geometry import best_similarity
+from ..simulation.mission import simulate_mission
 
 ORDER = 20
 TITLE = "Simultaneous system: bundle adjustment with relative control (Eq. 26-54)"
@@ -61,8 +61,8 @@ def _row(case, result, mission, items):
 
 
 def run(figures_dir):
-    from ..plot_bundle import plot_datum_table, plot_plan, plot_redundancy_numbers, plot_w_tests
-    from ..plotting import save_figure
+    from ..plots.bundle import plot_datum_table, plot_plan, plot_redundancy_numbers, plot_w_tests
+    from ..plots.common import save_figure
     import matplotlib.pyplot as plt
 
     mission = simulate_mission(1970, n_photos=6)

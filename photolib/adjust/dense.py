@@ -1,0 +1,591 @@
+"""The Gauss-Helmert model A v + B dx + w = 0 for the sequential system's small dense problems.
+
+The sequential cases (photolib.sequential) and the general absolute
+orientation (photolib.sequential.absolute_orientation) write conditions F(x, l) = 0
+between a few parameters x (the seven of Eq. (1), or some of them, and
+shape parameters) and the observations l (model coordinates, observed
+values).  Linearized at the current estimates, A = dF/dl and B = dF/dx
+from the generated Jacobians, the conditions A v + B dx + w = 0 are solved
+with the weight (A Q A^T)^-1 of the conditions, all matrices dense:
+
+=============================  =============================================================
+:class:`Observations`          the observation vector l and its variances
+:class:`Chain`                 object coordinates X = s R x + C of model points, Eq. (1)
+:class:`Term`                  one generated condition over the instances of one control item
+:func:`assemble`               misclosures F, A = dF/dl and B = dF/dx of all terms
+:func:`independent_rows`       drop conditions that repeat earlier ones
+:func:`gauss_helmert`          the iterated adjustment, an :class:`Adjustment`
+=============================  =============================================================
+
+Errors name the control items involved: :class:`AdjustmentError` (no
+observational error, dependent conditions, no convergence) and
+:class:`NotDeterminedError` (singular normal equations), both ControlErrors.
+The simultaneous system (bundle) has its own sparse engine, photolib.adjust.iterate.
+"""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from .. import conditions
+from ..model.control import ControlError
+from ..generated.sequential import absolute_control, absolute_control_increment
+from .increments import (LEVEL_FORMS, absolute_control_at_increment, at_increment, level_at_increment,
+                         rotation_step)
+from .singularity import _bordered_scale
+
+__all__ = ["AdjustmentError", "NotDeterminedError", "Observations", "Chain", "Term", "assemble",
+    "independent_rows", "cofactor_of_conditions", "condition_blocks", "block_eigh", "Adjustment",
+    "gauss_helmert"]
+
+
+class AdjustmentError(ControlError):
+    """A least-squares problem that cannot be solved as posed (names the control involved)."""
+
+
+class NotDeterminedError(AdjustmentError):
+    """The control does not determine the parameters asked for (singular normal equations)."""
+
+
+def _point(lookup, pid, item):
+    """Model coordinates (3,) of point (or camera station) ``pid``; ControlError naming the item if unknown or bad."""
+    if pid not in lookup:
+        raise ControlError(f"{item.label}: unknown point id {pid!r} (not in the model)")
+    xyz = np.asarray(lookup[pid], dtype=float)
+    if xyz.shape != (3,) or not np.all(np.isfinite(xyz)):
+        raise ControlError(f"{item.label}: point {pid!r} has non-finite or malformed coordinates {lookup[pid]}")
+    return xyz
+
+
+class Observations:
+    """The observation vector l of a Gauss-Helmert adjustment: model coordinates and observed values.
+
+    Model coordinates get the variance sigma^2 (1 when sigma is unknown);
+    observed scalar values (a known distance, angle or radius) get their
+    item's sigma^2, or 0 when the value is exact.
+    """
+
+    def __init__(self, lookup, sigma=None, camera_ids=()):
+        self.lookup, self.sigma, self.camera_ids = lookup, sigma, set(camera_ids)
+        self._values, self._variances, self.labels, self._points = [], [], [], {}
+
+    def point(self, pid, item):
+        """Indices (3,) of a point's (or camera station's) model coordinates."""
+        if pid not in self._points:
+            xyz = _point(self.lookup, pid, item)
+            start = len(self._values)
+            self._values += list(xyz)
+            self._variances += [(self.sigma or 1.0) ** 2] * 3
+            self.labels += [(pid, c) for c in "xyz"]
+            self._points[pid] = np.arange(start, start + 3)
+        return self._points[pid]
+
+    def points(self, ids, item):
+        return np.array([self.point(pid, item) for pid in ids])
+
+    def scalar(self, label, value, sigma):
+        self._values.append(float(value))
+        self._variances.append(0.0 if sigma is None else float(sigma) ** 2)
+        self.labels.append((label, "value"))
+        return len(self._values) - 1
+
+    @property
+    def values(self):
+        return np.array(self._values)
+
+    @property
+    def variances(self):
+        return np.array(self._variances)
+
+    @property
+    def point_ids(self):
+        return list(self._points)
+
+    def residuals(self, v):
+        """Residuals by point id (3,) and by observed value label."""
+        out = {pid: v[idx] for pid, idx in self._points.items()}
+        out.update({lab: float(v[k]) for k, (lab, c) in enumerate(self.labels) if c == "value"})
+        return out
+
+
+class Chain:
+    """Object coordinates X = s R x + C of model points by Eq. (1) (generated absolute_control).
+
+    ``sources`` gives each of the seven orientation entries as ("x", column
+    of the parameter vector) or ("c", constant value); the Jacobians of a
+    condition written in object space follow by the chain rule
+    dF/dx = dF/dX dX/dx, dF/dparameters = dF/dX dX/dorientation.
+    """
+
+    def __init__(self, sources):
+        self.sources = list(sources)
+
+    @classmethod
+    def full(cls, first=0):
+        return cls([("x", first + k) for k in range(7)])
+
+    def orientation(self, x):
+        return np.array([x[c] if kind == "x" else c for kind, c in self.sources])
+
+    def local(self, rotation):
+        """True when the chain's omega, phi, kappa are the parameter columns ``rotation`` (stepped locally)."""
+        return rotation is not None and self.sources[1:4] == [("x", c) for c in rotation]
+
+    def apply(self, x, model, n_params, rotation=None):
+        """(X, dX/dx, dX/dmodel); with ``rotation`` (see :meth:`local`) the rotation columns of dX/dx are
+        with respect to the local increment dtheta of R(dtheta) R0 at dtheta = 0 (any attitude)."""
+        orientation = self.orientation(x)
+        if self.local(rotation):
+            at, R0 = at_increment(orientation)
+            F, J = absolute_control_increment(at, model, np.zeros(3), R0)
+        else:
+            F, J = absolute_control(orientation, model, np.zeros(3))
+        dX_dx = np.zeros(F.shape + (n_params,))
+        for k, (kind, c) in enumerate(self.sources):
+            if kind == "x":
+                dX_dx[..., c] += J["orientation"][..., k]
+        return F, dX_dx, J["model_point"]
+
+
+class Term:
+    """One generated condition function written for every instance of one control item.
+
+    ``blocks`` maps each block name of the generated function to its source:
+    ("points", index array (N, 3) into the observations), ("vector",
+    [("x", col) | ("l", index) | ("c", value), ...]) one source per
+    component, or ("const", array).  ``rows`` keeps some rows only;
+    ``chain`` maps the point blocks to object space by Eq. (1).
+    """
+
+    def __init__(self, name, item, blocks, rows=None, chain=None):
+        self.name, self.item, self.blocks, self.rows, self.chain = name, item, blocks, rows, chain
+        self.spec = conditions.spec(name)
+
+    def evaluate(self, x, l, transformed=None, rotation=None):
+        """(F (N, r), dF/dx (N, r, u), dF/dl (N, r, K), l indices (N, K)).
+
+        ``transformed`` maps a point block to its Eq. (1) values and
+        Jacobians computed beforehand (:func:`assemble` does all terms at once).
+        ``rotation``: parameter columns of omega, phi, kappa whose Jacobians are
+        taken with respect to the local increment (Eq. (1) terms and chains).
+        """
+        return _evaluate_group([self], x, l, [transformed], rotation)[:4]
+
+    def local(self, rotation):
+        """True when this term takes its rotation as a local increment: omega, phi, kappa of Eq. (1) in the
+        three ``rotation`` columns, or the levelling omega, phi in two."""
+        if rotation is None:
+            return False
+        if len(rotation) == 2:
+            return self.name in LEVEL_FORMS and self.blocks["orientation"][1] == [("x", c) for c in rotation]
+        return (self.name == "absolute_control"
+                and self.blocks["orientation"][1][1:4] == [("x", c) for c in rotation])
+
+    def inputs(self, x, l, transformed=None, rotation=None):
+        """(arguments of the generated function, {point block: (dX/dx, dX/dmodel)} of the chained ones)."""
+        u, args, chained = len(x), [], {}
+        transformed = transformed or {}
+        for bname, role, size in self.spec["blocks"]:
+            kind, src = self.blocks[bname]
+            if kind == "points":
+                model = l[src]
+                if self.chain is not None:
+                    X, dX_dx, dX_dm = transformed.get(bname) or self.chain.apply(x, model, u, rotation)
+                    chained[bname] = (dX_dx, dX_dm)
+                    model = X
+                args.append(model)
+            elif kind == "vector":
+                vals = np.array([x[c] if k == "x" else l[c] if k == "l" else c for k, c in src], dtype=float)
+                args.append(vals if size > 1 else vals[0])
+            else:
+                args.append(np.asarray(src, dtype=float))
+        return args, chained
+
+    def pattern(self, rotation):
+        """What decides whether terms can share one generated call: condition, rows, kinds of the sources."""
+        kinds = []
+        for bname, _, _ in self.spec["blocks"]:
+            kind, src = self.blocks[bname]
+            kinds.append((kind, self.chain is not None) if kind == "points" else
+                         (kind, tuple(k for k, _ in src)) if kind == "vector" else (kind,))
+        return (self.name, self.local(rotation), None if self.rows is None else tuple(self.rows), tuple(kinds))
+
+
+def _generated(name, local, args):
+    """(F, J) of a catalogue condition (Eq. (1) in its increment form when ``local``)."""
+    with np.errstate(all="ignore"):       # degenerate geometry gives non-finite values, checked by the caller
+        if not local:
+            return conditions.evaluate(name, *args)
+        return level_at_increment(name, *args) if name in LEVEL_FORMS else absolute_control_at_increment(*args)
+
+
+def _evaluate_group(group, x, l, transformed, rotation):
+    """(F (N, r), dF/dx (N, r, u), dF/dl (N, r, K), l indices (N, K), instances per term) of terms of one pattern.
+
+    All instances of all the terms in ``group`` (one :meth:`Term.pattern`) go
+    through one generated call; their rows follow term by term.
+    """
+    first, u = group[0], len(x)
+    blocks = first.spec["blocks"]
+    inputs = [term.inputs(x, l, tr, rotation) for term, tr in zip(group, transformed)]
+    if len(group) == 1:
+        F, J = _generated(first.name, first.local(rotation), inputs[0][0])
+        if F.ndim == 1:
+            F, J = F[None], {k: v[None] for k, v in J.items()}
+        counts = [len(F)]
+    else:
+        counts = [_instances(args, blocks) for args, _ in inputs]
+        stacked = [_stack([args[b] for args, _ in inputs], counts, (size,) if size > 1 else ())
+                   for b, (_, _, size) in enumerate(blocks)]
+        F, J = _generated(first.name, first.local(rotation), stacked)
+    if first.rows is not None:
+        F, J = F[:, first.rows], {k: v[:, first.rows] for k, v in J.items()}
+    N, r = F.shape
+    dF_dx, dF_dl, index = np.zeros((N, r, u)), [], []
+    for bname, role, size in blocks:
+        kind = first.blocks[bname][0]
+        sources = [term.blocks[bname][1] for term in group]
+        if kind == "points":
+            Jb = J[bname]
+            if first.chain is not None:
+                dX_dx, dX_dm = (_stack([c[bname][j] for _, c in inputs], counts, shape)
+                                for j, shape in ((0, (3, u)), (1, (3, 3))))
+                dF_dx += np.einsum("nrk,nku->nru", Jb, dX_dx)
+                Jb = np.einsum("nrk,nkm->nrm", Jb, dX_dm)
+            dF_dl.append(_broadcast(Jb, (N, r, 3)))
+            index.append(_stack(sources, counts, (3,)))
+        elif kind == "vector":
+            Jb = J[bname]
+            for k, (what, _) in enumerate(first.blocks[bname][1]):
+                if what == "c":
+                    continue
+                column = np.repeat([src[k][1] for src in sources], counts)
+                if what == "x":
+                    np.add.at(dF_dx, (np.arange(N)[:, None], np.arange(r)[None, :], column[:, None]), Jb[..., k])
+                else:
+                    dF_dl.append(Jb[..., k:k + 1])
+                    index.append(column[:, None])
+    if not dF_dl:
+        return F, dF_dx, np.zeros((N, r, 0)), np.zeros((N, 0), int), counts
+    return F, dF_dx, np.concatenate(dF_dl, axis=2), np.concatenate(index, axis=1).astype(int), counts
+
+
+def _stack(arrays, counts, shape):
+    """The per-term arrays broadcast to (count,) + shape and stacked along the instances."""
+    if len(arrays) == 1:
+        return _broadcast(arrays[0], (counts[0],) + shape)
+    return np.concatenate([_broadcast(a, (n,) + shape) for a, n in zip(arrays, counts)])
+
+
+def _broadcast(a, shape):
+    """np.broadcast_to, skipped when ``a`` has the shape already (the common case: its cost is per-term)."""
+    return a if np.shape(a) == shape else np.broadcast_to(a, shape)
+
+
+def _instances(args, blocks):
+    """Number of instances a term's arguments broadcast to (1 for a single instance)."""
+    shapes = [np.shape(a) if size == 1 else np.shape(a)[:-1] for a, (_, _, size) in zip(args, blocks)]
+    shape = np.broadcast_shapes(*shapes)
+    return int(shape[0]) if shape else 1
+
+
+def assemble(terms, x, l, rows=None, rotation=None):
+    """Misclosures F (m,), A = dF/dl (m, n), B = dF/dx (m, u) and the item of each row.
+
+    ``rows`` (bool mask over all rows) keeps a subset of the conditions;
+    ``rotation`` the columns of omega, phi, kappa differentiated as a local
+    increment (see :meth:`Chain.apply`).
+    """
+    groups = {}
+    for t, term in enumerate(terms):
+        groups.setdefault(term.pattern(rotation), []).append(t)
+    transformed = _transform_all(terms, x, l, rotation)
+    Fs, Bs, rows_A, cols_A, vals_A, first_row, n_rows = [], [], [], [], [], {}, {}
+    m = 0
+    for members in groups.values():             # one generated call per pattern, rows grouped ...
+        F, Jx, Jl, idx, counts = _evaluate_group([terms[t] for t in members], x, l,
+                                                 [transformed.get(t) for t in members], rotation)
+        N, r = F.shape
+        Fs.append(F.reshape(-1))
+        Bs.append(Jx.reshape(N * r, len(x)))
+        row_index = (m + np.arange(N * r)).reshape(N, r)
+        rows_A.append(np.broadcast_to(row_index[:, :, None], Jl.shape).reshape(-1))
+        cols_A.append(np.broadcast_to(idx[:, None, :], Jl.shape).reshape(-1))
+        vals_A.append(Jl.reshape(-1))
+        for t, n in zip(members, counts):
+            first_row[t], n_rows[t] = m, n * r
+            m += n * r
+    order = np.concatenate([np.arange(first_row[t], first_row[t] + n_rows[t]) for t in range(len(terms))]) \
+        if terms else np.zeros(0, int)                 # ... and put back term by term
+    items = [terms[t].item for t in range(len(terms)) for _ in range(n_rows[t])]
+    A = np.zeros((m, len(l)))
+    if m:
+        np.add.at(A, (np.concatenate(rows_A), np.concatenate(cols_A)), np.concatenate(vals_A))
+    F = np.concatenate(Fs)[order] if Fs else np.zeros(0)
+    B = np.vstack(Bs)[order] if Bs else np.zeros((0, len(x)))
+    A = A[order]
+    if rows is not None:
+        keep = np.flatnonzero(rows)
+        return F[keep], A[keep], B[keep], [items[k] for k in keep]
+    return F, A, B, items
+
+
+def _transform_all(terms, x, l, rotation=None):
+    """Eq. (1) of every chained point block of all terms in one generated call per chain.
+
+    Returns {term index: {block name: (X, dX/dx, dX/dmodel)}}: the generated
+    ``absolute_control`` is vectorized over instances, so all the model
+    points of all conditions go through it at once.
+    """
+    groups = {}
+    for t, term in enumerate(terms):
+        if term.chain is None:
+            continue
+        for bname, (kind, src) in term.blocks.items():
+            if kind == "points":
+                groups.setdefault(tuple(term.chain.sources), []).append((t, bname, np.asarray(src)))
+    out = {}
+    for members in groups.values():
+        chain = terms[members[0][0]].chain
+        flat = np.concatenate([src.reshape(-1, 3) for _, _, src in members])
+        X, dX_dx, dX_dm = chain.apply(x, l[flat], len(x), rotation)
+        start = 0
+        for t, bname, src in members:
+            shape, n = src.shape[:-1], int(np.prod(src.shape[:-1]))
+            part = slice(start, start + n)
+            start += n
+            out.setdefault(t, {})[bname] = (X[part].reshape(shape + (3,)), dX_dx[part].reshape(shape + (3, len(x))),
+                                            dX_dm[part].reshape(shape + (3, 3)))
+    return out
+
+
+def independent_rows(A, variances, tol=1e-9):
+    """Bool mask keeping each condition unless it repeats a combination of the earlier ones.
+
+    Rows of A Q^(1/2) are tested in order (Gram-Schmidt, as the QR
+    decomposition of their transpose): a row whose part orthogonal to the
+    earlier rows is below ``tol`` of its length is dropped.
+    """
+    W = A * np.sqrt(variances)
+    if not len(W):
+        return np.zeros(0, bool)
+    norms = np.linalg.norm(W, axis=1)
+    if W.shape[0] > W.shape[1]:             # more rows than columns: pad so that R holds every row's rest
+        W = np.hstack([W, np.zeros((W.shape[0], W.shape[0] - W.shape[1]))])
+    rest = np.abs(np.diag(np.linalg.qr(W.T, mode="r")))
+    return (norms > 0) & (rest > tol * norms)
+
+
+def _euler_covariance(terms, x, l, q, rows, cols, names, context, fallback):
+    """(N, Qxx, cond) of the estimates in omega, phi, kappa at the solution; ``fallback`` where singular."""
+    F, A, B, items = assemble(terms, x, l, rows)
+    Mi = _weight_of_conditions(cofactor_of_conditions(A, q), items, context)
+    Bs = B[:, cols]
+    N = Bs.T @ Mi @ Bs
+    try:
+        _, Qxx, cond = _solve_normal(N, np.zeros(len(cols)), 0, [names[c] for c in cols], context)
+    except NotDeterminedError:
+        return fallback
+    return N, Qxx, cond
+
+
+@dataclass
+class Adjustment:
+    """Outcome of :func:`gauss_helmert`."""
+    parameters: np.ndarray       # (u,) estimates (held entries at their given values)
+    covariance: np.ndarray       # (u, u) covariance of the estimates (zero rows for held ones)
+    residuals: np.ndarray        # (n,) v, adjusted observations l + v
+    misclosure: float            # largest |F| at the solution
+    redundancy: int              # conditions minus estimated (determined) parameters
+    vpv: float                   # v^T P v
+    sigma0: float                # a posteriori sqrt(vpv / redundancy), nan when redundancy = 0
+    iterations: int
+    normal_matrix: np.ndarray    # B^T (A Q A^T)^-1 B of the estimated parameters
+    condition_number: float      # of the normal matrix after unit-diagonal scaling
+    solved: np.ndarray           # (u,) bool: estimated (True) or held (False)
+    conditions: int
+
+
+def _names_of(rows, items):
+    names = list(dict.fromkeys(items[r].name if hasattr(items[r], "name") else str(items[r]) for r in rows))
+    return ", ".join(repr(n) for n in names)
+
+
+def cofactor_of_conditions(A, q):
+    """A Q A^T, Q = diag(q), the cofactor matrix of the conditions.
+
+    The sequential problems are small (tens to hundreds of conditions): a
+    multi-threaded BLAS product there costs more in starting its threads
+    than in arithmetic on a busy machine, so small ones are summed by
+    einsum in one thread.
+    """
+    if A.shape[0] ** 2 * A.shape[1] > 2e7:
+        return (A * q) @ A.T
+    return np.einsum("ik,jk->ij", A * q, A)
+
+
+def condition_blocks(M):
+    """Index arrays of the independent blocks of a symmetric M (rows linked by a non-zero entry), by size.
+
+    Conditions of different control items rarely share an observation, so
+    A Q A^T is block diagonal up to a permutation; its blocks are
+    decomposed as batches of equal size instead of one dense m x m problem.
+    """
+    m = len(M)
+    linked = M != 0
+    labels = np.arange(m)
+    while True:                                 # the smallest row index of each block, by propagation
+        new = np.minimum(labels, np.where(linked, labels[None, :], m).min(axis=1))
+        new = new[new]
+        if np.array_equal(new, labels):
+            break
+        labels = new
+    blocks = {}
+    for lab in np.unique(labels):
+        idx = np.flatnonzero(labels == lab)
+        blocks.setdefault(len(idx), []).append(idx)
+    return [np.array(group) for group in blocks.values()]
+
+
+def block_eigh(M):
+    """(w ascending, V) of a symmetric M as np.linalg.eigh, computed block by block (:func:`condition_blocks`)."""
+    m = len(M)
+    w, V, col = np.empty(m), np.zeros((m, m)), 0
+    for idx in condition_blocks(M):
+        wb, Vb = np.linalg.eigh(M[idx[:, :, None], idx[:, None, :]])
+        for b in range(len(idx)):
+            size = idx.shape[1]
+            w[col:col + size] = wb[b]
+            V[idx[b], col:col + size] = Vb[b]
+            col += size
+    order = np.argsort(w, kind="stable")
+    return w[order], V[:, order]
+
+
+def _weight_of_conditions(M, items, context):
+    """(A Q A^T)^-1, with a clear error when some conditions carry no error or are dependent.
+
+    Unit-free: a condition without error has a zero diagonal (its conditions differ in units, a
+    diagonal cannot be compared with another's); dependence is judged on D M D with a unit diagonal.
+    """
+    d = np.diag(M)
+    bad = np.flatnonzero(~(d > 0))
+    if bad.size:
+        raise AdjustmentError(f"{context}: conditions of {_names_of(bad, items)} involve no observation "
+                              "with a standard deviation (give the model sigma or the value's sigma)")
+    Ds = 1.0 / np.sqrt(d)
+    S = M * Ds[:, None] * Ds[None, :]
+    inverse = np.zeros_like(M)
+    for idx in condition_blocks(S):             # the blocks in batches of equal size
+        w, V = np.linalg.eigh(S[idx[:, :, None], idx[:, None, :]])
+        dependent = np.flatnonzero(w[:, 0] <= 1e-12 * w[:, -1])
+        if dependent.size:
+            b = dependent[0]
+            rows = idx[b][np.abs(V[b, :, 0]) > 1e-3]
+            raise AdjustmentError(f"{context}: the conditions of {_names_of(rows, items)} are dependent "
+                                  "(the same condition given twice?)")
+        inverse[idx[:, :, None], idx[:, None, :]] = (V / w[:, None, :]) @ np.swapaxes(V, 1, 2)
+    return inverse * Ds[:, None] * Ds[None, :]
+
+
+def _solve_normal(N, g, nullity, names, context):
+    """dx with N dx = g; minimum norm (scaled) over the known free directions when nullity > 0."""
+    u = N.shape[0]
+    if u == 0 or nullity >= u:          # nothing to estimate: every direction is free
+        return np.zeros(u), np.zeros((u, u)), 1.0
+    d = np.diag(N)
+    if nullity == 0:
+        # unit-free: a parameter the conditions do not feel has a zero column; the diagonals of parameters
+        # in different units (s, angles, lengths) cannot be compared with each other
+        dead = [names[k] for k in np.flatnonzero(~(d > 0))]
+        if dead:
+            raise NotDeterminedError(f"{context}: the control does not determine {', '.join(dead)}")
+        Ds = _bordered_scale(N)        # Jacobi scaling (photolib.adjust.singularity): D N D has a unit diagonal
+    else:                              # round-off columns of the known free directions stay unscaled
+        Ds = 1.0 / np.sqrt(np.where(d > 1e-14 * max(d.max(), 1e-300), d, 1.0))
+    w, V = np.linalg.eigh(N * Ds[:, None] * Ds[None, :])
+    keep = slice(nullity, u)
+    cond = w[-1] / w[nullity] if w[nullity] > 0 else np.inf
+    if not np.isfinite(cond) or cond > 1e12:
+        weak = [names[k] for k in np.flatnonzero(np.abs(V[:, nullity]) > 0.3)]
+        raise NotDeterminedError(f"{context}: singular normal equations (condition number {cond:.1e}); "
+                                 f"the control does not determine {', '.join(weak) or 'all parameters'}")
+    Qs = (V[:, keep] / w[keep]) @ V[:, keep].T
+    Q = Qs * Ds[:, None] * Ds[None, :]
+    return Q @ g, Q, cond
+
+
+def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, context="adjustment",
+                  max_iterations=60, tolerance=1e-12, rows=None, rotation=None, assemble_at=None):
+    """Iterated Gauss-Helmert adjustment of the conditions F(x, l) = 0.
+
+    At each iteration, with A = dF/dl and B = dF/dx at the current
+    estimates (x, l + v), the linearized conditions A v + B dx + w = 0 with
+    w = F - A v are solved by
+
+        M = A Q A^T,  N = B^T M^-1 B,  dx = -N^-1 B^T M^-1 w,
+        k = -M^-1 (B dx + w),  v = Q A^T k,
+
+    Q the diagonal cofactor (variances) of l.  ``solve`` (bool mask) picks
+    the estimated parameters, the others are held at x0.  ``nullity`` > 0
+    solves a known rank defect by the minimum-norm step (used only to
+    measure the fit of undetermined problems).  ``rows`` (bool mask over
+    the assembled conditions) keeps some conditions only, e.g. to drop ones
+    that repeat others.  ``rotation`` (three columns: omega, phi, kappa of
+    Eq. (1); or two: the levelling omega, phi of R_phi R_omega, Eq. (15)-(22))
+    steps the rotation as a local increment, R <- R(dtheta) R0,
+    whose Jacobian has full rank at every attitude (also at phi = +-90
+    degrees), when all three are estimated and nullity is 0; the
+    covariance is then that of (omega, phi, kappa) at the solution, or of
+    dtheta where omega, phi, kappa are singular (phi = +-90 degrees).
+    ``assemble_at`` (x, v) -> (F, A, B, items), optional: the evaluation of
+    the conditions at the solution, for a caller that keeps (memoizes) it.
+
+    Raises AdjustmentError (no observational error, dependent conditions,
+    no convergence) or NotDeterminedError (singular normal equations), with
+    ``context`` and the item names in the message.
+    """
+    x = np.array(x0, dtype=float)
+    names = names or [f"x{k}" for k in range(len(x))]
+    solve = np.ones(len(x), bool) if solve is None else np.asarray(solve, bool)
+    l, q = observations.values, observations.variances
+    v = np.zeros_like(l)
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(l))):
+        raise AdjustmentError(f"{context}: non-finite initial values or observations")
+    cols = np.flatnonzero(solve)
+    local = None
+    if rotation is not None and nullity == 0 and solve[list(rotation)].all():
+        local = tuple(int(c) for c in rotation)
+    for iteration in range(1, max_iterations + 1):
+        F, A, B, items = assemble(terms, x, l + v, rows, local)
+        if not (np.all(np.isfinite(F)) and np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
+            raise AdjustmentError(f"{context}: the conditions cannot be evaluated (degenerate geometry)")
+        w = F - A @ v
+        Mi = _weight_of_conditions(cofactor_of_conditions(A, q), items, context)
+        Bs = B[:, cols]
+        N = Bs.T @ Mi @ Bs
+        dx, Qxx, cond = _solve_normal(N, -Bs.T @ Mi @ w, nullity, [names[c] for c in cols], context)
+        k = -Mi @ (Bs @ dx + w)
+        v_new = q * (A.T @ k)
+        x = rotation_step(x, cols, dx, local)
+        change = np.max(np.abs(dx) / (1.0 + np.abs(x[cols])), initial=0.0)
+        dv = np.max(np.abs(v_new - v), initial=0.0) / (1.0 + np.max(np.abs(l), initial=0.0))
+        v = v_new
+        if change < tolerance and dv < tolerance:
+            break
+    else:
+        raise AdjustmentError(f"{context}: the iterations did not converge in {max_iterations} steps "
+                              f"(last step {change:.1e}); check the control for blunders")
+    if local is not None:                  # the covariance of omega, phi, kappa where they are regular
+        N, Qxx, cond = _euler_covariance(terms, x, l + v, q, rows, cols, names, context, (N, Qxx, cond))
+    F = assemble(terms, x, l + v, rows)[0] if assemble_at is None else assemble_at(x, v)[0]
+    m = len(F)
+    redundancy = m - (len(cols) - nullity)
+    vpv = float(np.sum(np.where(q > 0, v * v / np.where(q > 0, q, 1.0), 0.0)))
+    cov = np.zeros((len(x), len(x)))
+    cov[np.ix_(cols, cols)] = Qxx
+    return Adjustment(parameters=x, covariance=cov, residuals=v,
+                      misclosure=float(np.max(np.abs(F), initial=0.0)), redundancy=int(redundancy),
+                      vpv=vpv, sigma0=math.sqrt(vpv / redundancy) if redundancy > 0 else float("nan"),
+                      iterations=iteration, normal_matrix=N, condition_number=float(cond),
+                      solved=solve.copy(), conditions=m)

@@ -1,0 +1,204 @@
+"""Project files: your own photographs and relative control, as JSON.
+
+Two forms, both read with the standard library (see docs/project-format.md):
+
+* ``photolib-project`` — the simultaneous system (bundle adjustment,
+  Eq. (26)-(54)): photos with interior orientation, object points, photo
+  coordinates, relative-control items, options;
+* ``photolib-model`` — the sequential system (absolute orientation, Eq. (1)-
+  (25)): the model coordinates of a relatively oriented model and the
+  relative control that orients it.
+
+:func:`read_project` validates a file completely *before* anything is
+computed; every problem found is collected and raised together as one
+:class:`ProjectError`, each line naming the file, the item (by position and
+id) and what is wrong.  Inside the library every length is in metres and
+every angle in radians; the ``units`` of the file say how to convert.
+
+The formats' vocabulary, the validated content and the validation live in
+photolib.project; everything is importable from here.
+"""
+import json
+import os
+from pathlib import Path
+import stat
+
+from .format import MODEL_FORMAT
+from .checks import ProjectError
+from .validate import validate_model, validate_project
+
+__all__ = ["read_project", "read_model", "read_any", "write_json_atomic", "write_text_atomic",
+    "write_outputs", "format_json", "load_json"]
+
+#: the largest input file read, in MB (megabytes of 10^6 bytes); the environment variable
+#: PHOTOLIB_MAX_INPUT_MB sets another limit
+MAX_INPUT_MB = 512
+
+#: the deepest nesting of lists and objects accepted (a project needs 5)
+MAX_NESTING = 64
+
+#: integers with more digits than this are read as floats (and then found too large)
+MAX_INTEGER_DIGITS = 300
+
+
+def max_input_bytes():
+    """The input size limit in bytes: PHOTOLIB_MAX_INPUT_MB (if set) or MAX_INPUT_MB."""
+    text = os.environ.get("PHOTOLIB_MAX_INPUT_MB", "").strip()
+    try:
+        megabytes = float(text) if text else MAX_INPUT_MB
+    except ValueError:
+        megabytes = MAX_INPUT_MB
+    return int(megabytes * 1e6) if megabytes > 0 else int(MAX_INPUT_MB * 1e6)
+
+
+def _read_input(path):
+    """The text of a regular file of at most :func:`max_input_bytes`, or ProjectError."""
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise ProjectError(path, [f"{path}: file not found"]) from None
+    except (OSError, ValueError) as exc:
+        raise ProjectError(path, [f"{path}: cannot read the file: {exc}"]) from None
+    if not stat.S_ISREG(info.st_mode):
+        what = "a folder" if stat.S_ISDIR(info.st_mode) else "a device, pipe or socket"
+        raise ProjectError(path, [f"{path}: is {what}, not a regular file; give the path of a project file"])
+    limit = max_input_bytes()
+    too_big = ProjectError(path, [f"{path}: the file is larger than the input limit of {limit / 1e6:g} MB "
+                                  "(set the environment variable PHOTOLIB_MAX_INPUT_MB to raise it)"])
+    if info.st_size > limit:
+        raise too_big
+    try:
+        with open(path, "rb") as stream:
+            data = stream.read(limit + 1)
+    except OSError as exc:
+        raise ProjectError(path, [f"{path}: cannot read the file: {exc}"]) from None
+    if len(data) > limit:
+        raise too_big
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ProjectError(path, [f"{path}: cannot read the file: not UTF-8 text ({exc.reason} at byte "
+                                  f"{exc.start})"]) from None
+
+
+def _parse_int(text):
+    """A JSON integer; a huge one as a float (infinite beyond 1e308, reported by the validation)."""
+    return int(text) if len(text.lstrip("-")) <= MAX_INTEGER_DIGITS else float(text)
+
+
+def _nesting_depth(value):
+    """The depth of nested lists and objects of parsed JSON, without recursion."""
+    if not isinstance(value, (list, dict)):
+        return 0
+    deepest, stack = 1, [(value, 1)]
+    while stack:
+        item, depth = stack.pop()
+        deepest = max(deepest, depth)
+        if depth > MAX_NESTING:
+            break
+        for child in (item.values() if isinstance(item, dict) else item):
+            if isinstance(child, (list, dict)):
+                stack.append((child, depth + 1))
+    return deepest
+
+
+def load_json(path):
+    """The parsed JSON of ``path``; raises ProjectError on unreadable, oversized or malformed text.
+
+    Only a regular file of at most :func:`max_input_bytes` is read; integers
+    of any length, nesting deeper than MAX_NESTING and duplicate keys are
+    errors naming the file, never a crash.
+    """
+    path = Path(path)
+    text = _read_input(path)
+    too_deep = f"{path}: lists and objects nested deeper than {MAX_NESTING} levels (a project needs 5)"
+    try:
+        data = json.loads(text, object_pairs_hook=_no_duplicate_keys, parse_int=_parse_int)
+    except _DuplicateKey as exc:
+        raise ProjectError(path, [f"{path}: {exc}"]) from None
+    except json.JSONDecodeError as exc:
+        raise ProjectError(path, [f"{path}: not valid JSON: {exc.msg} at line {exc.lineno}, "
+                                  f"column {exc.colno}"]) from None
+    except RecursionError:
+        raise ProjectError(path, [too_deep]) from None
+    except (ValueError, MemoryError) as exc:
+        raise ProjectError(path, [f"{path}: cannot parse the JSON: {type(exc).__name__}: {str(exc)[:200]}"]) from None
+    if _nesting_depth(data) > MAX_NESTING:
+        raise ProjectError(path, [too_deep])
+    return data
+
+
+class _DuplicateKey(ValueError):
+    pass
+
+
+def _no_duplicate_keys(pairs):
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            near = json.dumps(dict(pairs[:4]), ensure_ascii=True, default=str)[:80] if len(pairs) < 10_000 else ""
+            raise _DuplicateKey(f"field {key!r} appears twice in the same object" + (f" (near {near})" if near else ""))
+        out[key] = value
+    return out
+
+
+def read_project(path):
+    """Read and validate a ``photolib-project`` file -> :class:`Project`."""
+    return validate_project(load_json(path), source=str(path))
+
+
+def read_model(path):
+    """Read and validate a ``photolib-model`` file -> :class:`ModelProject`."""
+    return validate_model(load_json(path), source=str(path))
+
+
+def read_any(path):
+    """A :class:`Project` or :class:`ModelProject`, by the file's ``format`` field."""
+    data = load_json(path)
+    if isinstance(data, dict) and data.get("format") == MODEL_FORMAT:
+        return validate_model(data, source=str(path))
+    return validate_project(data, source=str(path))
+
+
+def write_text_atomic(path, text):
+    """Write ``text`` to ``path`` completely or not at all (see :func:`write_outputs`)."""
+    return write_outputs({path: text})[0]
+
+
+def format_json(data):
+    """JSON text of a dict, one line per top-level field and per entry of a list section.
+
+    Small and readable (one photo, point or measurement per line) and still
+    plain JSON; NaN and infinity are refused (ValueError).
+    """
+    def one(value):
+        return json.dumps(value, allow_nan=False, ensure_ascii=False)
+
+    lines = []
+    for key, value in data.items():
+        if isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            body = ",\n".join(f"  {one(v)}" for v in value)
+            lines.append(f" {one(key)}: [\n{body}\n ]")
+        else:
+            lines.append(f" {one(key)}: {one(value)}")
+    return "{\n" + ",\n".join(lines) + "\n}\n"
+
+
+def write_outputs(outputs, protect=()):
+    """Write several files all together or none: {path: str or bytes}.
+
+    The paths are checked first (photolib.project.outputs.plan_outputs: new or
+    regular files, no two the same, none in ``protect``, the input files:
+    an OutputError, a ValueError, before anything is written); each file is
+    written to a temporary file in its own folder and all are renamed into
+    place only when all are complete.
+    """
+    from .outputs import plan_outputs, write_planned
+    named = {str(path): content for path, content in outputs.items()}
+    plan = plan_outputs({name: name for name in named}, protect=protect)
+    return write_planned(plan, named)
+
+
+def write_json_atomic(path, data):
+    """Write ``data`` as JSON (:func:`format_json`), completely or not at all (NaN is refused)."""
+    return write_text_atomic(path, format_json(data))

@@ -1,0 +1,151 @@
+"""Readable reports of an adjustment: plain text for the terminal, Markdown for a file.
+
+A :class:`Report` is a list of blocks (headings, paragraphs, tables) built
+once and rendered twice, so the terminal and the Markdown file always say
+the same thing.  :func:`bundle_report` and :func:`orientation_report` build
+the report of the simultaneous and the sequential system from a validated
+project and the result of its adjustment; all values are shown in the units
+of the input file.
+"""
+import math
+
+
+__all__ = ["Report", "format_value"]
+
+
+class Report:
+    """Headings, paragraphs and tables, rendered as text or Markdown."""
+
+    def __init__(self, title):
+        self.title = title
+        self.blocks = []
+
+    def heading(self, text):
+        self.blocks.append(("heading", text))
+        return self
+
+    def paragraph(self, text):
+        self.blocks.append(("paragraph", text))
+        return self
+
+    def bullets(self, items):
+        self.blocks.append(("bullets", list(items)))
+        return self
+
+    def table(self, header, rows, align=None):
+        """A table; ``align`` one of 'l'/'r' per column (numbers right by default)."""
+        rows = [[str(c) for c in row] for row in rows]
+        if align is None:
+            align = ["r" if rows and all(_looks_numeric(r[k]) for r in rows) else "l" for k in range(len(header))]
+        self.blocks.append(("table", (list(header), rows, list(align))))
+        return self
+
+    # -- rendering ----------------------------------------------------------
+
+    def to_text(self):
+        out = [self.title, "=" * len(self.title)]
+        for kind, content in self.blocks:
+            out.append("")
+            if kind == "heading":
+                out += [content, "-" * len(content)]
+            elif kind == "paragraph":
+                out += _wrap(content, 88)
+            elif kind == "bullets":
+                for item in content:
+                    lines = _wrap(item, 84)
+                    out += ["  - " + lines[0]] + ["    " + line for line in lines[1:]]
+            else:
+                out += _text_table(*content)
+        return "\n".join(out) + "\n"
+
+    def to_markdown(self):
+        out = [f"# {self.title}"]
+        for kind, content in self.blocks:
+            out.append("")
+            if kind == "heading":
+                out.append(f"## {content}")
+            elif kind == "paragraph":
+                out.append(content)
+            elif kind == "bullets":
+                out += [f"- {item}" for item in content]
+            else:
+                header, rows, align = content
+                out.append("| " + " | ".join(_md_cell(h) for h in header) + " |")
+                out.append("|" + "|".join("---:" if a == "r" else "---" for a in align) + "|")
+                out += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in rows]
+        return "\n".join(out) + "\n"
+
+
+def _looks_numeric(text):
+    text = text.strip()
+    if text in ("", "-", "free", "n/a"):
+        return True
+    try:
+        float(text.split()[0].replace("*", ""))
+        return True
+    except ValueError:
+        return False
+
+
+def _md_cell(text):
+    return str(text).replace("|", "\\|")
+
+
+def _wrap(text, width):
+    words, lines, line = text.split(), [], ""
+    for word in words:
+        if line and len(line) + 1 + len(word) > width:
+            lines.append(line)
+            line = word
+        else:
+            line = f"{line} {word}" if line else word
+    return lines + [line] if line else [""]
+
+
+def _text_table(header, rows, align):
+    cells = [header] + rows
+    widths = [max(len(r[k]) for r in cells) for k in range(len(header))]
+
+    def line(row):
+        return "  ".join(c.rjust(w) if a == "r" else c.ljust(w) for c, w, a in zip(row, widths, align)).rstrip()
+
+    return [line(header), "  ".join("-" * w for w in widths)] + [line(r) for r in rows]
+
+
+def format_value(value, digits=6):
+    """A float with ``digits`` significant figures; '-' for None, 'nan' kept visible."""
+    if value is None:
+        return "-"
+    value = float(value)
+    if not math.isfinite(value):
+        return str(value)
+    if value == 0.0:
+        return "0"
+    magnitude = math.floor(math.log10(abs(value)))
+    if -4 <= magnitude < 7:
+        decimals = max(0, digits - 1 - magnitude)
+        return f"{value:.{decimals}f}"
+    return f"{value:.{digits - 1}e}"
+
+
+class Display:
+    """Conversion of SI values to the units of the input file, for reports and results."""
+
+    def __init__(self, units):
+        self.units = units
+
+    def length(self, metres):
+        return None if metres is None else float(metres) / self.units.to_m
+
+    def photo(self, metres):
+        return None if metres is None else float(metres) / self.units.photo_to_m
+
+    def angle(self, radians):
+        return None if radians is None else float(radians) / self.units.to_rad
+
+    def convert(self, unit, value):
+        """``unit`` one of "length", "photo", "angle", "" (no unit)."""
+        return {"length": self.length, "photo": self.photo, "angle": self.angle}.get(unit, float)(value)
+
+    def name(self, unit):
+        return {"length": self.units.length, "photo": self.units.photo_length, "angle": self.units.angle}.get(unit, "")

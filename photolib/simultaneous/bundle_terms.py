@@ -1,0 +1,183 @@
+"""From control items to the terms of the simultaneous system: records, batches, shape fits.
+
+Each control item of a :class:`photolib.simultaneous.bundle.Bundle` becomes condition
+instances (:class:`_Record`: the generated function, the unknowns it
+touches, its observed value and sigma or none for a constraint); records
+of the same condition and kind are batched into one
+:class:`photolib.adjust.terms.Term`.  The shapes' extra parameters start from the
+algebraic fits :func:`fit_sphere` (Eq. (50)) and :func:`fit_circle`
+(Eq. (53)).
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import conditions
+from ..model import geometry
+from ..adjust import terms as adj
+from ..model.control import ControlError
+
+__all__ = ["BundleError", "CONSTRAINT_KINDS", "PHOTO_COORDINATES", "fit_sphere", "fit_circle",
+    "onto_shape"]
+
+CONSTRAINT_KINDS = ("vertical_plane", "horizontal_plane", "plane", "vertical_line", "horizontal_line", "line")
+PHOTO_COORDINATES = "photo coordinates"
+
+
+class BundleError(adj.InputError):
+    """Bad bundle input; the message names the photo, point or item."""
+
+
+# ----------------------------------------------------------------------------
+# algebraic fits for the initial values of shape parameters
+
+
+def fit_sphere(points, label="sphere"):
+    """(a, b, c, d) of Eq. (50) by linear least squares: X^2+Y^2+Z^2 = 2aX + 2bY + 2cZ + d.
+
+    Solved in the given coordinates (:func:`photolib.model.geometry.fit_sphere` with
+    ``normalise=False``); at least four points, not on a plane.
+    """
+    P = np.asarray(points, dtype=float)
+    s = np.linalg.svd(P - P.mean(axis=0), compute_uv=False) if len(P) >= 3 else np.zeros(3)
+    if len(P) < 4 or s[2] < 1e-9 * s[0]:
+        raise ControlError(f"{label}: the points lie on a plane (or are too few): they define no sphere")
+    return geometry.fit_sphere(P, normalise=False).coefficients
+
+
+def fit_circle(points, label="circle"):
+    """(X0, Y0, Z0, R) of Eq. (53): plane by SVD, then the algebraic circle fit in that plane.
+
+    :func:`photolib.model.geometry.fit_circle`; at least three points, not on a line.
+    """
+    P = np.asarray(points, dtype=float)
+    s = geometry.principal_axes(P).singular_values
+    if len(P) < 3 or s[1] < 1e-9 * s[0]:
+        raise ControlError(f"{label}: the points lie on a line (or are too few): they define no circle")
+    circle = geometry.fit_circle(P)
+    return np.r_[circle.centre, circle.radius]
+
+
+def onto_shape(params, s, shape_refs):
+    """Move the points of shape s that are on no other shape onto it, Eq. (50) or (53) (in place).
+
+    ``shape_refs``: the (kind, index) members of every shape ("station" or "point").
+    Used by the approach (photolib.simultaneous.approach.approach_start) so that the start satisfies the shape.
+
+    An exact shape condition that is not satisfied feels the scale in proportion to its misclosure
+    (photolib.simultaneous.datum.analyse); the first solve then absorbs the misclosure by the cheapest motion --
+    with photo coordinates far stiffer than the observed distances, a change of scale many times the
+    network -- and the adjustment creeps back at a rate of about 0.65 per iteration.  On the shape,
+    the condition is invariant to the similarity and the scale is left to the distances.
+    """
+    shared = np.zeros(len(params.points), dtype=int)          # the number of shapes each point is on
+    for refs in shape_refs:
+        for kind, n in refs:
+            shared[n] += kind == "point"
+    refs = shape_refs[s]
+    X = np.array([params.photos[n, 3:] if kind == "station" else params.points[n] for kind, n in refs])
+    if params.shape_kinds[s] == "sphere":
+        a = params.shapes[s]
+        moved = geometry.onto_sphere(X, a[:3], np.sqrt(max(a[3] + a[:3] @ a[:3], 0.0)))
+    else:
+        moved = geometry.onto_circle(X, params.shapes[s][:3], params.shapes[s][3], geometry.fit_circle(X).normal)
+    for (kind, n), x in zip(refs, moved):
+        if kind == "point" and shared[n] == 1:
+            params.points[n] = x
+
+
+@dataclass
+class _Record:
+    """One condition instance before batching: generated function, unknown refs, observation."""
+    name: str
+    refs: tuple                   # ("photo"|"station"|"point"|"shape", index) per unknown block
+    value: object = None          # observed value(s) or None
+    sigma: object = None          # None: exact (a constraint)
+    rows: tuple = None            # the rows of F kept (partial control points), None: all
+    label: str = ""
+    kind: str = ""
+    components: tuple = None      # the observed components of the value (partial control points), None: all
+
+
+class _Label:
+    def __init__(self, label):
+        self.label = label
+
+
+def _n_observed(term):
+    return term.observed_size
+
+
+def _vector(value, size, label):
+    if value is None:
+        return None
+    v = np.asarray(value, dtype=float).reshape(-1)
+    if v.shape != (size,) or not np.isfinite(v).all():
+        raise BundleError(f"{label}: needs {size} finite numbers, got {value}")
+    return v
+
+
+def _sigma(value, size, label):
+    if value is None:
+        return None
+    s = np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy()
+    if not (np.isfinite(s) & (s > 0)).all():
+        raise BundleError(f"{label}: standard deviations {value} must be positive and finite")
+    return s
+
+
+def _control_point_records(item, ref):
+    value = [np.nan if v is None else float(v) for v in item.value]
+    sigmas = item.sigma if isinstance(item.sigma, (tuple, list)) else (item.sigma,) * 3
+    observed = tuple(c for c in range(3) if item.value[c] is not None and sigmas[c] is not None)
+    exact = tuple(c for c in range(3) if item.value[c] is not None and sigmas[c] is None)
+    value = np.nan_to_num(np.array(value))
+    ref = ("photo", ref[1]) if ref[0] == "station" else ref
+    name = "observed_exterior" if ref[0] == "photo" else "point_coordinates"
+    shift = 3 if ref[0] == "photo" else 0
+    full = np.r_[np.zeros(3), value] if shift else value
+    out = []
+    if observed:
+        sig = np.array([s if s is not None else 1.0 for s in sigmas], dtype=float)
+        full_sigma = np.r_[np.ones(3), sig] if shift else sig
+        known = tuple(shift + c for c in observed)          # F = X - l: row c is observation c
+        out.append(_Record(name, (ref,), full, full_sigma, known, item.name, item.kind, components=known))
+    if exact:
+        out.append(_Record(name, (ref,), full, None, tuple(shift + c for c in exact), item.name, item.kind))
+    return out
+
+
+def _batch(records):
+    """Terms from records: one per (condition, kinds of unknowns, exact or observed, rows, components, kind).
+
+    The control kind is part of the key: an angle of a horizontal_angle item
+    and a general angle are the same condition, Eq. (47), but the term's
+    ``kind`` names them in the statistics.
+    """
+    buckets = {}
+    for rec in records:
+        key = (rec.name, tuple(r[0] for r in rec.refs), rec.sigma is None, rec.rows, rec.components, rec.kind)
+        buckets.setdefault(key, []).append(rec)
+    terms = []
+    for (name, kinds, exact, rows, components, _), recs in buckets.items():
+        spec = conditions.spec(name)
+        args, u = [], 0
+        for block, role, size in spec["blocks"]:
+            if role == "observation":
+                values = np.array([np.asarray(r.value, dtype=float) for r in recs]).reshape(len(recs), -1)
+                values = values[:, 0] if size == 1 else values
+                sigma = None if exact else np.array([np.broadcast_to(np.asarray(r.sigma, dtype=float), (size,))
+                                                     for r in recs]).reshape(values.shape)
+                args.append(adj.Observed(values, sigma, None if exact else components))
+            elif role == "constant":
+                raise ValueError(f"{name}: constant blocks are not used by control conditions")
+            else:
+                kind = kinds[u]
+                index = np.array([r.refs[u][1] for r in recs], dtype=int)
+                if kind == "station":
+                    args.append(adj.Unknown("photo", index, (3, 6)))
+                else:
+                    args.append(adj.Unknown(kind, index))
+                u += 1
+        terms.append(adj.Term(name, args, [r.label for r in recs], recs[0].kind, rows))
+    return terms
