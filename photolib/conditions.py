@@ -10,6 +10,7 @@ import importlib
 
 import numpy as np
 
+from . import generated
 from .generated import SPECS
 
 __all__ = ["INCREMENT_FORMS", "ATTITUDE_HOLD_FORMS", "spec", "function", "instances", "evaluate",
@@ -42,7 +43,6 @@ def function(name):
 
 
 def _family_specs():
-    from . import generated
     return {f: getattr(generated, f).SPECS for f in generated.FAMILIES}
 
 

@@ -323,7 +323,7 @@ def test_a_failed_write_leaves_no_folders_and_restores_replaced_files(tmp_path):
     report.write_text("old report")
     script = textwrap.dedent(f"""
         import os, sys
-        from photolib import output_files
+        from photolib.project import outputs as output_files
         real = os.replace
         def replace(a, b):
             if str(b).endswith("out.json"):
@@ -345,7 +345,7 @@ def test_sigterm_while_writing_leaves_no_temporaries(tmp_path):
     source = write(tmp_path, documented("photolib-project"))
     script = textwrap.dedent(f"""
         import os, signal, sys
-        from photolib import output_files
+        from photolib.project import outputs as output_files
         real = output_files._Writing.temporary
         def temporary(self, final, content):
             real(self, final, content)
@@ -418,7 +418,7 @@ def test_a_numerical_breakdown_is_named(tmp_path):
     """A numpy error inside the computation names what was computed, never a bare 'Singular matrix'."""
     script = textwrap.dedent(f"""
         import sys, numpy as np
-        from photolib import absolute_orientation as ao
+        from photolib.sequential import absolute_orientation as ao
         def broken(*args, **kwargs):
             raise np.linalg.LinAlgError("SVD did not converge")
         import photolib.commands.orient as orient
@@ -447,7 +447,7 @@ def test_an_unexpected_validation_failure_is_exit_2_without_a_traceback(tmp_path
     """Whatever the validation might raise, the command says so in one line (the class cannot crash)."""
     script = textwrap.dedent(f"""
         import sys
-        import photolib.project as validation
+        import photolib.project.validate as validation
         def broken(*args, **kwargs):
             raise TypeError("unhashable type: 'list'")
         validation._units = broken

@@ -10,8 +10,9 @@ SYMPY_LOADED = "sorted(m for m in sys.modules if m == 'sympy' or m.startswith('s
 RUN_WITHOUT_SYMPY = f"""
 import contextlib, io, json, sys
 import numpy as np
-import photolib, photolib.conditions, photolib.conditions, photolib.model.rotation, photolib.model.control
-from photolib import catalogue, cli, conditions, rotation
+import photolib, photolib.conditions, photolib.model.rotation, photolib.model.control
+from photolib import cli, conditions
+from photolib.model import rotation
 
 checks = {{}}
 F, J = conditions.evaluate("general_line", np.zeros((4, 3)), np.ones((4, 3)),
@@ -27,7 +28,7 @@ buffer = io.StringIO()
 with contextlib.redirect_stdout(buffer):
     checks["catalogue_exit"] = cli.main(["catalogue", "--json"])
 checks["catalogue_entries"] = len(json.loads(buffer.getvalue()))
-checks["table_lines"] = len(catalogue.format_table().splitlines())
+checks["table_lines"] = len(conditions.format_table().splitlines())
 checks["sympy"] = {SYMPY_LOADED}
 print(json.dumps(checks))
 """

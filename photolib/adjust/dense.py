@@ -28,8 +28,8 @@ import math
 import numpy as np
 
 from .. import conditions
-from ..model.control import ControlError
 from ..generated.sequential import absolute_control, absolute_control_increment
+from ..model.control import ControlError
 from .increments import (LEVEL_FORMS, absolute_control_at_increment, at_increment, level_at_increment,
                          rotation_step)
 from .singularity import _bordered_scale

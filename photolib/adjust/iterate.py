@@ -41,10 +41,10 @@ iteration costs O(number of points) plus one dense solve of order
 6 x photos.  :func:`solve_dense` solves the whole bordered system at once,
 as a reference for tiny problems and tests.
 
-The engine lives in four modules, re-exported here: photolib.adjust.terms (the
-unknowns, terms and their linearization), photolib.adjust.layout (the ordering
-for the reduction), photolib.adjust.reduction (assembly and the reduced and dense
-solvers) and this module (the iterations).
+The kernel is photolib.adjust: terms (the unknowns, terms and their
+linearization), layout (the ordering for the reduction), reduction
+(assembly and the reduced and dense solvers), singularity (the unit-free
+test of singular systems) and this module (the iterations).
 """
 from dataclasses import dataclass
 

@@ -28,10 +28,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .layout import _Ref
-from .singularity import (CONDITION_LIMIT, _bordered_scale, _equilibrated_condition, _scaled_condition,
-                          _singular_group, global_conflict)
-from .terms import SIZES, ConstraintConflictError, SingularSystemError, Unknown
-from .terms import matvec as _mv
+from .singularity import (CONDITION_LIMIT, _bordered_scale, _equilibrated_condition, global_conflict,
+                          _scaled_condition, _singular_group)
+from .terms import SIZES, ConstraintConflictError, SingularSystemError, Unknown, matvec as _mv
 
 __all__ = ["ReducedSolution", "DenseSolution", "solve_reduced", "solve_dense"]
 

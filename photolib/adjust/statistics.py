@@ -29,6 +29,8 @@ from statistics import NormalDist
 
 import numpy as np
 
+from .. import conditions
+
 __all__ = ["gamma_p", "chi2_cdf", "chi2_quantile", "normal_quantile", "VarianceTest", "variance_test",
     "ObservationStatistics", "Statistics", "compute", "noncentrality"]
 
@@ -241,7 +243,6 @@ class Statistics:
 
 
 def _components(term):
-    from .. import conditions
     spec = conditions.spec(term.name)
     names = []
     for arg, (block, role, size) in zip(term.arguments, spec["blocks"]):

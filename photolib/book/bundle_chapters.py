@@ -10,14 +10,15 @@ Every plot function draws on the axes given (or on new ones) and returns the
 axes; nothing here changes global matplotlib settings.  Figures are saved
 with :func:`photolib.plots.common.save_figure`.
 """
+from matplotlib.patches import Ellipse
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.patches import Ellipse
 
 from ..model.geometry import best_similarity
-from ..simulation.mission import FOCAL_LENGTH, FRAME, PRINCIPAL_POINT, SIGMA_PHOTO, look_at
-from ..simultaneous.rays import project, rotation_matrices
 from ..plots.common import BookError, axes_or_new as _axes
+from ..simulation.mission import FOCAL_LENGTH, FRAME, PRINCIPAL_POINT, SIGMA_PHOTO, look_at
+from ..simultaneous.bundle import Bundle
+from ..simultaneous.rays import project, rotation_matrices
 
 __all__ = ["FLOOR", "similarity_fit", "small_network", "plot_singular_values", "plot_defect_bars",
     "plot_datum_spectrum", "plot_plan_ellipses", "plot_redundancy_groups", "plot_bordered_spy",
@@ -59,7 +60,6 @@ def small_network(points, stations, target=None, sigma=SIGMA_PHOTO, seed=0, pert
     ``perturb`` = (radians, metres), seeded.  Returns (bundle, truth) with
     truth = {"photos": {id: (6,)}, "points": {id: (3,)}}.
     """
-    from ..simultaneous.bundle import Bundle
     ids = list(points)
     X = np.array([points[q] for q in ids], dtype=float).reshape(-1, 3)
     stations = np.asarray(stations, dtype=float).reshape(-1, 3)

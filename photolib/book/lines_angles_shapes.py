@@ -13,8 +13,8 @@ saved with :func:`photolib.plots.common.save_figure`.
 import math
 
 import matplotlib.pyplot as plt
-import numpy as np
 from matplotlib.ticker import MaxNLocator
+import numpy as np
 
 from ..model.geometry import fit_line
 from ..model.rotation import rotation_kappa

@@ -13,10 +13,10 @@ saved with :func:`photolib.plots.common.save_figure`.
 """
 from dataclasses import replace
 
-import matplotlib.pyplot as plt
-import numpy as np
 from matplotlib import ticker
+import matplotlib.pyplot as plt
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+import numpy as np
 
 from ..model.geometry import principal_axes
 from ..plots.common import BookError, axes_or_new as _axes

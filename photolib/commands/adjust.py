@@ -16,6 +16,13 @@ import traceback
 
 import numpy as np
 
+from ..cli import BROKEN_PIPE, say, silence_stdout
+from ..project.checks import ProjectError
+from ..project.convert import bundle_datum, to_bundle
+from ..project.files import format_json, read_project
+from ..project.outputs import OutputError, plan_outputs, write_planned
+from ..report.bundle import bundle_report, bundle_result_dict, stalled
+
 HELP = "adjust a project file (bundle with relative control); report, --out JSON, --figures"
 
 #: numpy and arithmetic failures that are reported with their context, never bare
@@ -40,7 +47,6 @@ def add_output_arguments(parser):
 def note(quiet, text):
     """A progress line on stderr unless quiet (an unusable stderr is ignored)."""
     if not quiet:
-        from ..cli import say
         say(text)
 
 
@@ -73,7 +79,6 @@ def fail(source, what, exc, show_traceback=False, context=""):
     """
     if show_traceback:
         traceback.print_exc()
-    from ..cli import say
     where = f" while {context}" if context else ""
     if isinstance(exc, MemoryError):
         say(f"{source}: {what} failed: out of memory{where}")
@@ -97,8 +102,6 @@ def read_input(reader, source, show_traceback=False):
     Validation reports every problem as a ProjectError; anything else it
     raises (a bug, or memory) is still a clean message and exit code 2.
     """
-    from ..cli import say
-    from ..project.checks import ProjectError
     try:
         return reader(source), None
     except ProjectError as exc:
@@ -115,19 +118,16 @@ def read_input(reader, source, show_traceback=False):
 
 def plan(args, source):
     """The checked outputs of ``args`` (photolib.project.outputs.plan_outputs); OutputError when unusable."""
-    from ..project.outputs import plan_outputs
     return plan_outputs({"--report": args.report, "--out": args.out}, figures=args.figures, protect=[source])
 
 
 def usage_error(exc):
-    from ..cli import say
     say(f"error: {exc}")
     return 2
 
 
 def collect_outputs(plan_, report, result_dict, figures):
     """({option: content}, {figure name: PNG bytes}) of the outputs planned."""
-    from ..project.files import format_json
     contents = {}
     if "--report" in plan_.files:
         contents["--report"] = report.to_markdown()
@@ -138,11 +138,9 @@ def collect_outputs(plan_, report, result_dict, figures):
 
 def write_all(source, plan_, contents, figures, args):
     """Write the planned files all together, then print to standard output; the exit code."""
-    from ..project.outputs import write_planned
     try:
         written = write_planned(plan_, contents, figures)
     except OSError as exc:
-        from ..cli import say
         say(f"{source}: could not write the outputs (none was written): {exc}")
         return 1
     for path in written:
@@ -155,7 +153,6 @@ def print_stdout(text):
 
     Characters the terminal cannot encode are written as backslash escapes.
     """
-    from ..cli import BROKEN_PIPE, say, silence_stdout
     stream = sys.stdout
     if stream is None:                         # started with standard output closed
         return 0
@@ -189,11 +186,7 @@ def needs_approximations(project):
 
 
 def run(args):
-    from ..project.outputs import OutputError
-    from ..project.convert import bundle_datum, to_bundle
-    from ..project.files import read_project
     from ..report.figures import bundle_figures
-    from ..report.bundle import bundle_report, bundle_result_dict
     source = args.project
     try:
         outputs = plan(args, source)
@@ -235,6 +228,5 @@ def run(args):
 
 
 def _stalled_words(result):
-    from ..report.bundle import stalled
     return (", to the attainable precision: the corrections stopped decreasing above the tolerance"
             if stalled(result) else "")

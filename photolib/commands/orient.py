@@ -9,6 +9,10 @@ all of them or none.  A failure of the computation exits with code 1.
 import time
 from types import SimpleNamespace
 
+from ..project.files import read_model
+from ..project.outputs import OutputError
+from ..report.orientation import orientation_report, orientation_result_dict
+from ..sequential.absolute_orientation import absolute_orientation
 from .adjust import add_output_arguments, collect_outputs, fail, finish, note, plan, read_input, usage_error
 
 HELP = "absolute orientation of a model file from relative control; report, --out JSON, --figures"
@@ -28,15 +32,11 @@ def stereo_of(model):
 
 def orient(model):
     """The OrientationResult of a validated :class:`photolib.project.format.ModelProject`."""
-    from ..sequential.absolute_orientation import absolute_orientation
     return absolute_orientation(stereo_of(model), model.control, sigma=model.sigma, up=model.options.get("up"))
 
 
 def run(args):
-    from ..project.outputs import OutputError
-    from ..project.files import read_model
     from ..report.figures import orientation_figures
-    from ..report.orientation import orientation_report, orientation_result_dict
     source = args.model
     try:
         outputs = plan(args, source)

@@ -7,7 +7,20 @@ by default, ``--approximations rough`` adds rough ones); stereo-model scenes
 case of the paper.  ``--list`` lists them.  The file is validated before it
 is written, and written completely or not at all.
 """
+from dataclasses import replace
 import sys
+
+import numpy as np
+
+from ..model.control import ControlItem
+from ..project.checks import ProjectError
+from ..project.convert import model_from_stereo, model_to_dict, project_from_mission, project_to_dict
+from ..project.files import format_json
+from ..project.format import DatumChoice
+from ..project.outputs import OutputError, plan_outputs, write_planned
+from ..project.validate import validate_model, validate_project
+from ..simulation.mission import simulate_mission
+from ..simulation.stereo import CASES, case_scene, stereo_model, surface_scene
 
 HELP = "write a simulated scene as a project file (--list lists the scenes)"
 
@@ -46,9 +59,6 @@ def _with_vertical_angle(control, points):
     plane kept on the other points, the two items say together exactly what
     the single plane said, and add the measured angle.
     """
-    import numpy as np
-    from dataclasses import replace
-    from ..model.control import ControlItem
     out = []
     for item in control:
         if item.kind == "vertical_plane" and len(item.points) >= 5:
@@ -70,7 +80,6 @@ MODEL_SURFACE_CONTROL = ("base", "gnomon_length", "gnomon", "leg_1", "rock_face_
 
 
 def _model_scenes():
-    from ..simulation.stereo import CASES
     scenes = {"model_surface": "the lander scene as one stereo model: distances, lines, planes, a horizontal angle "
                                "with a side along Y, shapes, an angle and the apex as origin"}
     scenes.update({f"model_{name}": f"{name.replace('_', ' ')}: {what}" for name, (what, _) in CASES.items()})
@@ -105,7 +114,6 @@ def rough_approximations(mission, seed=0):
 
     Returns ({photo_id: (6,)}, {point_id: (3,)}).
     """
-    import numpy as np
     rng = np.random.default_rng([int(seed), 1970, 5])
     scale = np.r_[[ROUGH_ANGLE] * 3, [ROUGH_STATION] * 3]
     photos = {pid: mission.photos[pid].exterior + scale * rng.standard_normal(6) for pid in mission.photo_ids}
@@ -115,8 +123,6 @@ def rough_approximations(mission, seed=0):
 
 def bundle_mission(name, seed=0):
     """The simulated Mission of bundle scene ``name`` and the control items it keeps."""
-    from ..model.control import ControlItem
-    from ..simulation.mission import simulate_mission
     _, kinds, extras = BUNDLE_SCENES[name]
     mission = simulate_mission(seed=seed, n_photos=6, n_points=60)
     if "blunder" in extras:
@@ -137,8 +143,6 @@ def bundle_project(name, seed=0, approximations="none"):
     way: relative orientation, sequential absolute orientation, resection,
     intersection) or "rough" (:func:`rough_approximations`).
     """
-    from ..project.format import DatumChoice
-    from ..project.convert import project_from_mission
     mission, control = bundle_mission(name, seed)
     what, _, extras = BUNDLE_SCENES[name]
     title = f"simulated scene {name!r} (seed {seed}): {what}"
@@ -151,8 +155,6 @@ def bundle_project(name, seed=0, approximations="none"):
 
 def model_project(name, seed=0):
     """The :class:`photolib.project.format.ModelProject` of model scene ``name``."""
-    from ..project.convert import model_from_stereo
-    from ..simulation.stereo import case_scene, stereo_model, surface_scene
     case = name[len("model_"):]
     if case == "surface":
         scene = surface_scene(seed)
@@ -165,8 +167,6 @@ def model_project(name, seed=0):
 
 def scene_dict(name, seed=0, approximations="none"):
     """The JSON-ready dict of scene ``name``, validated."""
-    from ..project.convert import model_to_dict, project_to_dict
-    from ..project.validate import validate_model, validate_project
     if name in BUNDLE_SCENES:
         data = project_to_dict(bundle_project(name, seed, approximations)[0])
         validate_project(data, source=f"scene {name}")
@@ -190,9 +190,6 @@ def run(args):
     if not args.out:
         print("simulate: --out FILE is required", file=sys.stderr)
         return 2
-    from ..project.outputs import OutputError, plan_outputs, write_planned
-    from ..project.checks import ProjectError
-    from ..project.files import format_json
     try:
         plan = plan_outputs({"--out": args.out})
     except OutputError as exc:

@@ -5,9 +5,9 @@ and ``run(figures_dir) -> list of summary rows (dicts)``; the tour prints
 each section, then one summary table of all rows.
 """
 import importlib
+from pathlib import Path
 import pkgutil
 import time
-from pathlib import Path
 
 from .. import tours
 

@@ -3,10 +3,10 @@
 Every function draws on the axes given (or on new ones) and returns the
 axes; figures are saved with :func:`photolib.plots.common.save_figure`.
 """
-import matplotlib.pyplot as plt
-import numpy as np
 from matplotlib.colors import ListedColormap
 from matplotlib.patches import Ellipse
+import matplotlib.pyplot as plt
+import numpy as np
 
 from ..simultaneous.datum import TRANSFORMATIONS
 from .common import PLAIN_TEXT, axes_or_new as _axes

@@ -39,7 +39,6 @@ class BookError(PlottingError):
 def axes_or_new(ax, size=FIGURE_SIZE, projection=None):
     """``ax`` itself, or the axes of a new figure of ``size`` inches (``projection='3d'`` for 3-D)."""
     if ax is None:
-        import matplotlib.pyplot as plt
         ax = plt.figure(figsize=size).add_subplot(1, 1, 1, projection=projection)
     return ax
 

@@ -22,9 +22,11 @@ asserts on them), so these helpers only draw.  Figures are saved with
 * :func:`plot_point_redundancy` -- plan of the points coloured by the
   redundancy numbers of their photo coordinates.
 """
+from matplotlib.lines import Line2D
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.lines import Line2D
+
+from ..simultaneous.rays import rotation_matrices
 from .common import axes_or_new as _axes
 
 __all__ = ["CONTROL_COLOURS", "plot_mission_plan", "plot_angle_sensitivity", "plot_reliability_sweep",
@@ -59,7 +61,6 @@ def plot_mission_plan(mission, items=None, ax=None, view_length=2.0, annotate_it
     the viewing direction (the camera's -z axis, the third row of R).
     Control items that join two camera stations are drawn between them.
     """
-    from ..simultaneous.rays import rotation_matrices
     ax = _axes(ax, (9.0, 7.5))
     items = mission.control if items is None else list(items)
     control_ids = {p for item in items for p in item.points}

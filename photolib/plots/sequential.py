@@ -6,7 +6,9 @@ photolib.sequential.determinability / photolib.sequential so notebooks can asser
 """
 import numpy as np
 
+from ..sequential.cases import solve_case
 from ..sequential.determinability import PARAMETERS
+from ..simulation.stereo import case_scene
 from .common import axes_or_new as _axes
 
 SYMBOLS = ("s", "ω", "φ", "κ", "Cx", "Cy", "Cz")
@@ -67,8 +69,6 @@ def redundancy_curves(cases, n_points, seed=0):
     ``n_points`` are the requested points per item (photolib.simulation.stereo.case_scene);
     an item never has fewer than its minimum, so repeated counts are dropped.
     """
-    from ..sequential.cases import solve_case
-    from ..simulation.stereo import case_scene
     out = {}
     for case in cases:
         rows = []

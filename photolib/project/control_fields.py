@@ -3,8 +3,8 @@ every error is collected with the item it belongs to."""
 import math
 
 from ..model.control import EXACT_POINTS, KINDS, MIN_POINTS, ControlError, ControlItem
-from .checks import (_id_problem, _label, _object_list, _quote, _short, _sigma_field, _text_field, _type_name,
-                     _unknown_fields, _check_number)
+from .checks import (_check_number, _id_problem, _label, _object_list, _quote, _short, _sigma_field,
+                     _text_field, _type_name, _unknown_fields)
 from .format import ANGLE_VALUED, AXES, CAMERA_KINDS, CONTROL_FIELDS, LENGTH_VALUED, NO_VALUE, VALUE_REQUIRED
 
 

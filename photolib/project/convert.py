@@ -1,5 +1,7 @@
 """Validated project files to and from the systems: a Project as a Bundle (datum choice included), a
 model file as the sequential model, simulated missions and stereo models as project files."""
+from ..simultaneous import datum
+from ..simultaneous.bundle import Bundle
 from .format import (DEFAULT_MODEL_OPTIONS, DEFAULT_OPTIONS, EXTERIOR_ANGLES, EXTERIOR_POSITION,
                      LENGTH_VALUED, MODEL_FORMAT, PROJECT_FORMAT, VERSION, DatumChoice, ModelPoint,
                      ModelProject, ObjectPoint, Photo, PhotoCoordinate, Project, Units)
@@ -177,7 +179,6 @@ def model_from_stereo(stereo, title="", units=None, up=None):
 
 def to_bundle(project):
     """A :class:`photolib.simultaneous.bundle.Bundle` holding a validated :class:`Project` (SI units)."""
-    from ..simultaneous.bundle import Bundle
     bundle = Bundle()
     for p in project.photos:
         exterior = None if p.exterior is None else [p.exterior[k] for k in EXTERIOR_ANGLES + EXTERIOR_POSITION]
@@ -195,7 +196,6 @@ def to_bundle(project):
 
 def bundle_datum(choice):
     """The ``datum`` argument of :meth:`photolib.simultaneous.bundle.Bundle.adjust` for a :class:`DatumChoice`."""
-    from ..simultaneous import datum
     if choice.method == "inner":
         return "inner" if choice.points is None else datum.InnerConstraints(points=list(choice.points))
     holds = []

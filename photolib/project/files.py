@@ -15,16 +15,18 @@ computed; every problem found is collected and raised together as one
 id) and what is wrong.  Inside the library every length is in metres and
 every angle in radians; the ``units`` of the file say how to convert.
 
-The formats' vocabulary, the validated content and the validation live in
-photolib.project; everything is importable from here.
+The formats' vocabulary and the validated content live in
+photolib.project.format, the validation in photolib.project.validate, the
+conversions to and from the systems in photolib.project.convert.
 """
 import json
 import os
 from pathlib import Path
 import stat
 
-from .format import MODEL_FORMAT
 from .checks import ProjectError
+from .format import MODEL_FORMAT
+from .outputs import plan_outputs, write_planned
 from .validate import validate_model, validate_project
 
 __all__ = ["read_project", "read_model", "read_any", "write_json_atomic", "write_text_atomic",
@@ -193,7 +195,6 @@ def write_outputs(outputs, protect=()):
     written to a temporary file in its own folder and all are renamed into
     place only when all are complete.
     """
-    from .outputs import plan_outputs, write_planned
     named = {str(path): content for path, content in outputs.items()}
     plan = plan_outputs({name: name for name in named}, protect=protect)
     return write_planned(plan, named)

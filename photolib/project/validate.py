@@ -1,25 +1,22 @@
-"""Project files: what a valid one is, and its validation (the public face is photolib.project).
+"""Project files: the validation of the two forms.
 
-The vocabulary of the two forms (``photolib-project``, the simultaneous
-system; ``photolib-model``, the sequential system; see
-docs/project-format.md): formats, units, the control kinds' values; the
-validated content in SI units and radians (:class:`Project`,
-:class:`ModelProject` and their parts); and :func:`validate_project` /
-:func:`validate_model`, which check parsed JSON completely before
-anything is computed, collect every problem and raise them together as one
-:class:`ProjectError`, each line naming the file, the item (by position and
-id) and what is wrong.  Everything here is importable from photolib.project,
-which adds reading, writing and the conversions to and from the systems.
+:func:`validate_project` (``photolib-project``, the simultaneous system) and
+:func:`validate_model` (``photolib-model``, the sequential system; see
+docs/project-format.md) check parsed JSON completely before anything is
+computed and return the validated content of photolib.project.format (SI
+units and radians).  They collect every problem and raise them together as
+one :class:`ProjectError`, each line naming the file, the item (by position
+and id) and what is wrong.
 """
 from .checks import (_Errors, _id_field, _id_problem, _is_number, _label, _number_field, _object_list, _quote,
                      _short, _sigma_field, _text_field, _type_name, _unknown_fields, _vector_field)
-from .format import (ANGLE_UNITS, CAMERA_STATION_FIELDS, DEFAULT_MODEL_OPTIONS, DEFAULT_OPTIONS, DatumChoice,
-                     EXTERIOR_ANGLES, EXTERIOR_POSITION, LENGTH_UNITS, MAX_ITERATIONS_RANGE, MODEL_FORMAT,
-                     MODEL_OPTIONS, MODEL_POINT_FIELDS, MODEL_SECTIONS, ModelPoint, ModelProject, ObjectPoint,
-                     PHOTO_COORDINATE_FIELDS, PHOTO_FIELDS, PHOTO_HOLD_PARTS, POINT_FIELDS, PROJECT_FORMAT,
-                     PROJECT_OPTIONS, PROJECT_SECTIONS, Photo, PhotoCoordinate, Project, TOLERANCE_RANGE,
-                     Units, VERSION)
 from .control_fields import _BAD, _control_items, _point_control
+from .format import (ANGLE_UNITS, CAMERA_STATION_FIELDS, DEFAULT_MODEL_OPTIONS, DEFAULT_OPTIONS,
+                     EXTERIOR_ANGLES, EXTERIOR_POSITION, LENGTH_UNITS, MAX_ITERATIONS_RANGE, MODEL_FORMAT,
+                     MODEL_OPTIONS, MODEL_POINT_FIELDS, MODEL_SECTIONS, PHOTO_COORDINATE_FIELDS, PHOTO_FIELDS,
+                     PHOTO_HOLD_PARTS, POINT_FIELDS, PROJECT_FORMAT, PROJECT_OPTIONS, PROJECT_SECTIONS,
+                     TOLERANCE_RANGE, VERSION, DatumChoice, ModelPoint, ModelProject, ObjectPoint, Photo,
+                     PhotoCoordinate, Project, Units)
 
 __all__ = ["validate_project", "validate_model"]
 

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 
+from ..simultaneous.datum import MinimalConstraints
 from .document import Display, Report, format_value
 
 __all__ = ["bundle_report"]
@@ -112,7 +113,6 @@ def stalled(result):
 
 def datum_fixing_rows(result):
     """Constraint rows that fix the datum: inner-constraint rows plus the rows of the options' holds."""
-    from ..simultaneous.datum import MinimalConstraints
     terms = getattr(getattr(result, "iteration", None), "linearization", None)
     holds = sum(lt.F.size for lt in terms.terms if lt.term.kind == MinimalConstraints.KIND) if terms else 0
     return int(result.datum_rows + holds)

@@ -1,11 +1,15 @@
 """The PNG figures of the CLI (--figures): bundle plan with error ellipses, residuals, and the
 transformed model of an orientation."""
+import io
 import math
 
+from matplotlib.figure import Figure
+from matplotlib.patches import Ellipse
 import numpy as np
 
-from .document import Display
+from ..plots.common import PLAIN_TEXT
 from .bundle import real_components
+from .document import Display
 from .orientation import transformed_points
 
 FIGURE_SIZE = (8.0, 6.0)
@@ -13,7 +17,6 @@ FIGURE_DPI = 120
 
 
 def _png(fig):
-    import io
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=FIGURE_DPI, metadata={"Software": None})
     return buffer.getvalue()
@@ -28,9 +31,6 @@ def _error_ellipse(cov2, k=2.4477):
 
 def bundle_figures(project, result):
     """{file name: PNG bytes}: plan with error ellipses, residuals and redundancy numbers."""
-    from ..plots.common import PLAIN_TEXT
-    from matplotlib.figure import Figure
-    from matplotlib.patches import Ellipse
     show = Display(project.units)
     figures = {}
 
@@ -80,8 +80,6 @@ def bundle_figures(project, result):
 
 def orientation_figures(model, result):
     """{file name: PNG bytes}: the oriented points in plan and elevation, and the residuals."""
-    from ..plots.common import PLAIN_TEXT
-    from matplotlib.figure import Figure
     show = Display(model.units)
     points = transformed_points(model, result)
     X = np.array([show.length(v) for X, _ in points.values() for v in X]).reshape(-1, 3)

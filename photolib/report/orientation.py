@@ -1,8 +1,10 @@
 """The report and the JSON result of a sequential absolute orientation."""
 import numpy as np
 
-from .document import Display, Report, format_value
+from ..adjust.statistics import variance_test
+from ..generated.sequential import absolute_control
 from .bundle import _count_kinds, _with_unit
+from .document import Display, Report, format_value
 
 __all__ = ["orientation_report"]
 
@@ -21,7 +23,6 @@ def transformed_points(model, result):
     neglecting the correlation between the parameters and the point's own
     model coordinates (exact for points that carry no control).
     """
-    from ..generated.sequential import absolute_control
     ids = [p.id for p in model.model_points]
     x = np.array([p.xyz for p in model.model_points]).reshape(-1, 3)
     orientation = np.tile([result.parameters[p] for p in SEVEN], (len(x), 1))
@@ -75,7 +76,6 @@ def orientation_report(model, result, largest=10, critical=3.29):
         report.paragraph(f"Note: {note}")
 
     report.heading("Redundancy and the variance factor")
-    from ..adjust.statistics import variance_test
     r = int(result.redundancy)
     s0 = float(result.sigma0)
     report.paragraph(f"{result.conditions} conditions, redundancy r = {r}, {result.iterations} iterations; "

@@ -61,16 +61,16 @@ import math
 
 import numpy as np
 
-from ..model.control import ControlError, ControlItem
-from .determinability import Determinability
-from .object_terms import build_conditions
-from ..model.rotation import rotation_opk
 from ..adjust.dense import AdjustmentError, Chain, Observations
-from .closed_forms import _wrap, model_coordinates
+from ..model.control import ControlError, ControlItem
+from ..model.rotation import rotation_opk
+from .closed_forms import model_coordinates, _wrap
+from .determinability import Determinability
 from .holding import (DEFAULTS, PARAMETERS, RULE, _Problem, _dependent_rows_note, _euler_null_space, _solve,
                       _undetermined)
-from .starts import (_check_vertical_plane_pairs, _kappa_modulo_pi, _sides_against_axis, _translation_for,
-                     initial_orientation, validate_items)
+from .object_terms import build_conditions
+from .starts import (_check_vertical_plane_pairs, initial_orientation, _kappa_modulo_pi, _sides_against_axis,
+                     _translation_for, validate_items)
 
 __all__ = ["OrientationResult", "absolute_orientation"]
 

@@ -1,7 +1,7 @@
 """The sequential system: absolute orientation from relative control, case by case, Eq. (1)-(25).
 
 A relatively oriented stereo model has arbitrary scale, attitude and
-position.  Each function below is one case of the paper; it solves for the
+position.  Each function of the table is one case of the paper; it solves for the
 parameters that case determines, in the paper's own parametrisation, with
 the generated condition functions (photolib.generated.sequential):
 

@@ -4,9 +4,9 @@ import math
 
 import numpy as np
 
+from ..adjust.dense import _point
 from ..model import geometry
 from ..model.control import ControlError, ControlItem
-from ..adjust.dense import _point
 
 __all__ = ["PARAMETERS", "model_coordinates", "level_from_vertical", "plane_fit", "line_fit", "sphere_fit",
     "circle_fit"]

@@ -34,9 +34,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..adjust.dense import Chain, Observations, assemble, block_eigh, cofactor_of_conditions
 from ..model.control import ControlError, ControlItem
-from ..adjust.dense import Chain, Observations, assemble
-from ..adjust.dense import block_eigh, cofactor_of_conditions
 from .object_terms import AXES, build_conditions
 
 __all__ = ["PARAMETERS", "Determinability", "analyse", "rank_analysis", "describe"]

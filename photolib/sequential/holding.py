@@ -5,13 +5,12 @@ import itertools
 
 import numpy as np
 
-from .determinability import analyse, rank_analysis
+from ..adjust.dense import (AdjustmentError, Observations, assemble, cofactor_of_conditions, gauss_helmert,
+                            independent_rows, _solve_normal, _weight_of_conditions)
 from ..generated.sequential import absolute_control
 from ..model.rotation import rotation_opk
-from ..adjust.dense import (AdjustmentError, Observations, _solve_normal, _weight_of_conditions, assemble,
-                            gauss_helmert, independent_rows)
 from .closed_forms import _wrap
-from ..adjust.dense import cofactor_of_conditions
+from .determinability import analyse, rank_analysis
 
 __all__ = ["PARAMETERS", "DEFAULTS", "PRIORITY"]
 

@@ -5,13 +5,13 @@ import math
 
 import numpy as np
 
+from ..adjust.dense import Chain, Observations, Term
 from ..model.control import ControlError, ControlItem
 from ..model.rotation import rotation_about_line, rotation_omega, rotation_opk, rotation_phi
-from ..adjust.dense import Chain, Observations, Term
+from .closed_forms import (_check_angle, circle_fit, level_from_vertical, line_fit, model_coordinates,
+                           plane_fit, _points, _require, sphere_fit, _wrap)
 from .result import (_adjust, _levelling_result, _names, _nothing, _pairwise_vertical, _pattern_blocks,
                      _repeat_terms)
-from .closed_forms import (_check_angle, _points, _require, _wrap, circle_fit, level_from_vertical, line_fit,
-                           model_coordinates, plane_fit, sphere_fit)
 
 __all__ = ["vertical_lines", "one_horizontal_line", "horizontal_lines", "inclined_line", "known_angle",
     "horizontal_angle_azimuth", "shapes"]

@@ -2,9 +2,9 @@
 each kind's condition (Eq. (1) with Eq. (2)-(25), (27)-(54) in object space)."""
 import numpy as np
 
+from ..adjust.dense import Term
 from ..conditions import instances, point_blocks
 from ..model.control import ControlError, ControlItem
-from ..adjust.dense import Term
 from .closed_forms import circle_fit, sphere_fit
 
 __all__ = ["object_terms"]

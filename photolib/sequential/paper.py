@@ -5,6 +5,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..model.control import ControlItem
+from ..simulation.stereo import CASES, case_scene, surface_scene
 from .determinability import analyse
 
 __all__ = ["paper_cases", "analyse_case", "equivalences", "PAPER_CLAIMS", "format_table"]
@@ -37,14 +38,12 @@ PAPER_CLAIMS = {
 
 def analyse_case(name, seed=0):
     """Determinability of a named case of photolib.simulation.stereo.CASES, on its true scene."""
-    from ..simulation.stereo import case_scene
     model = case_scene(name, seed)
     return analyse(model.items, model.scene.object_points, model.scene.camera_stations), model
 
 
 def paper_cases(seed=0, names=None):
     """The determinability table: one dict per case (case, rank, determined, free, fixed, singular_values, ...)."""
-    from ..simulation.stereo import CASES
     rows = []
     for name in (names or CASES):
         d, model = analyse_case(name, seed)
@@ -98,7 +97,6 @@ def equivalences(seed=0):
     fixed / free words.  Two control sets are equivalent in the strong sense
     when their free directions (null spaces) coincide.
     """
-    from ..simulation.stereo import surface_scene
     sc = surface_scene(seed)
     c = sc.control
     plain = lambda item: replace(item, axis="")  # noqa: E731

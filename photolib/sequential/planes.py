@@ -4,13 +4,13 @@ import math
 
 import numpy as np
 
+from ..adjust.dense import Observations, Term, assemble
 from ..model.control import ControlError, ControlItem
 from ..model.rotation import rotation_about_line, rotation_kappa, rotation_omega, rotation_phi
-from ..adjust.dense import Observations, Term, assemble
+from .closed_forms import (level_from_vertical, model_coordinates, _parallel_angles, plane_fit, _points,
+                           _require, _trace_angles)
 from .result import (_adjust, _levelling_result, _names, _nothing, _pairwise_vertical, _pattern_blocks,
                      _repeat_terms)
-from .closed_forms import (_parallel_angles, _points, _require, _trace_angles, level_from_vertical,
-                           model_coordinates, plane_fit)
 
 __all__ = ["scale_from_distances", "one_vertical_plane", "vertical_plane_parallel", "vertical_planes",
     "horizontal_planes", "inclined_plane"]

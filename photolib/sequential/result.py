@@ -6,10 +6,10 @@ import math
 import numpy as np
 
 from .. import conditions
+from ..adjust.dense import Observations, Term, gauss_helmert
+from ..adjust.increments import LEVEL_FORMS
 from ..model.control import ControlError
 from ..model.rotation import rotation_omega, rotation_phi
-from ..adjust.increments import LEVEL_FORMS
-from ..adjust.dense import Observations, Term, gauss_helmert
 from .closed_forms import level_from_vertical, model_coordinates
 
 __all__ = ["CaseResult"]

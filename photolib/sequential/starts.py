@@ -6,9 +6,9 @@ import numpy as np
 
 from ..model.control import ControlError, ControlItem
 from ..model.geometry import umeyama_rotation
-from ..model.rotation import opk_from_matrix, rotation_kappa, rotation_opk, rotation_omega, rotation_phi
-from .closed_forms import (_check_angle, _points, _wrap, circle_fit, level_from_vertical, line_fit, plane_fit,
-                           sphere_fit)
+from ..model.rotation import opk_from_matrix, rotation_kappa, rotation_omega, rotation_opk, rotation_phi
+from .closed_forms import (_check_angle, circle_fit, level_from_vertical, line_fit, plane_fit, _points,
+                           sphere_fit, _wrap)
 
 __all__ = ["initial_orientation", "similarity_from_points", "validate_items"]
 

@@ -44,9 +44,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..model.control import ControlItem, MIN_POINTS
-from ..simultaneous.rays import project, rotation_matrices
+from ..model.control import MIN_POINTS, ControlItem
 from ..model.rotation import opk_from_matrix
+from ..simultaneous.rays import project, rotation_matrices
 
 __all__ = ["FOCAL_LENGTH", "FRAME", "PRINCIPAL_POINT", "SIGMA_PHOTO", "PhotoTruth", "Observation",
     "Mission", "MissionArrays", "RelativeTruth", "simulate_mission", "ring_mission", "mission_arrays",

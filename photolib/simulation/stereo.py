@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from ..model.control import ControlItem
+from ..model.control import EXACT_POINTS, MIN_POINTS, ControlItem
 from ..model.rotation import rotation_opk
 
 __all__ = ["Scene", "StereoModel", "surface_scene", "stereo_model", "case_scene", "CASES", "PARAMETERS",
@@ -415,7 +415,6 @@ def _control_points(scene, ids, known="XYZ"):
 
 
 def _truncate(item, n_points):
-    from ..model.control import MIN_POINTS, EXACT_POINTS
     if n_points is None or item.kind in EXACT_POINTS:
         return item
     n = max(int(n_points), MIN_POINTS[item.kind])

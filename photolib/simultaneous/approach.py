@@ -2,12 +2,10 @@
 the network without its shapes before the full adjustment."""
 import numpy as np
 
-from ..adjust import iterate
-from ..adjust import layout as adjust_layout
-from ..adjust import terms as adjust_terms
+from ..adjust import iterate, layout as adjust_layout, terms as adjust_terms
+from ..model.control import ControlError
 from . import datum as datum_module
 from .bundle_terms import fit_circle, fit_sphere, onto_shape
-from ..model.control import ControlError
 
 __all__ = ["needs_approach", "approach_start"]
 

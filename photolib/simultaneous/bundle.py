@@ -50,17 +50,15 @@ become condition terms in photolib.simultaneous.bundle_terms.
 """
 import numpy as np
 
-from ..adjust import iterate
-from ..adjust import layout as adjust_layout
-from ..adjust import terms as adjust_terms
 from .. import conditions
-from . import datum as datum_module
-from .bundle_result import BundleResult
-from .bundle_terms import (CONSTRAINT_KINDS, PHOTO_COORDINATES, BundleError, _batch, _control_point_records,
-                           _Label, _Record, _sigma, _vector, fit_circle, fit_sphere)
+from ..adjust import iterate, layout as adjust_layout, terms as adjust_terms
 from ..model.control import ControlError, ControlItem
-from .initial_values import initial_values
+from . import datum as datum_module
 from .approach import angle_band, approach_start, needs_approach
+from .bundle_result import BundleResult
+from .bundle_terms import (CONSTRAINT_KINDS, PHOTO_COORDINATES, BundleError, _Label, _Record, _batch,
+                           _control_point_records, fit_circle, fit_sphere, _sigma, _vector)
+from .initial_values import initial_values
 
 __all__ = ["Bundle"]
 

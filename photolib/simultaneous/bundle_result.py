@@ -3,10 +3,11 @@ import math
 
 import numpy as np
 
-from ..adjust import terms as adj
-from ..adjust import statistics as stats_module
-from .bundle_terms import PHOTO_COORDINATES
+from ..adjust import statistics as stats_module, terms as adj
+from ..generated.distances import point_point_distance
+from ..generated.shapes import circle_radius, sphere_radius
 from .attitude import GIMBAL_LOCK, near_gimbal_lock, opk_jacobian
+from .bundle_terms import PHOTO_COORDINATES
 
 __all__ = ["BundleResult"]
 
@@ -160,7 +161,6 @@ class BundleResult:
 
     def distance(self, first, second):
         """Adjusted distance between two points (or camera stations) and its a priori standard deviation."""
-        from ..generated.distances import point_point_distance
         a, b = (self.points[k] if k in self.points else self.photos[k][3:] for k in (first, second))
         F, J = point_point_distance(a, b, 0.0)
         value = math.sqrt(-F[0])
@@ -179,7 +179,6 @@ class BundleResult:
         Sphere: r^2 = a^2 + b^2 + c^2 + d (Eq. (50)); the gradient comes from
         the generated ``sphere_radius`` (dr = -dF / (dF/dr)).  Circle: R.
         """
-        from ..generated.shapes import circle_radius, sphere_radius
         params = self.shapes[name]
         kind = self.shape_kinds[name]
         Q = self.covariance(name)

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import conditions
-from ..model import geometry
 from ..adjust import terms as adj
+from ..model import geometry
 from ..model.control import ControlError
 
 __all__ = ["BundleError", "CONSTRAINT_KINDS", "PHOTO_COORDINATES", "fit_sphere", "fit_circle",

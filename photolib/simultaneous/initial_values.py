@@ -10,10 +10,16 @@ block rather than the first pair brings every control item to bear, also
 when the pair with most common points carries none, and puts exactly held
 control points where they are held.
 """
+from dataclasses import replace
+
 import numpy as np
 
-from .bundle_terms import BundleError
+from ..model.control import MIN_POINTS, ControlError
 from ..model.rotation import opk_from_matrix, rotation_opk
+from ..sequential.absolute_orientation import absolute_orientation
+from ..sequential.holding import PARAMETERS
+from . import intersection, relative, resection
+from .bundle_terms import BundleError, fit_circle, fit_sphere
 
 __all__ = ["initial_values", "photo_in_object_space", "SEQUENTIAL_PRIORITY"]
 
@@ -41,9 +47,6 @@ def initial_values(bundle, pair=None, up=(0.0, 1.0, 0.0)):
     ValueError) when no pair can be relatively oriented, BundleError when a
     photo or point cannot be reached.
     """
-    from . import intersection
-    from . import relative
-    from . import resection
     photo_ids, point_ids, xy, sigmas = bundle.observation_arrays()
     sigma = float(np.median(sigmas)) if len(xy) else None
     coords = {p: {} for p in bundle.photos}
@@ -51,11 +54,11 @@ def initial_values(bundle, pair=None, up=(0.0, 1.0, 0.0)):
         coords[k][j] = c
     interiors = {k: bundle.photos[k]["interior"] for k in bundle.photos}
     report = {"pair": None, "absolute_orientation": None, "resected": [], "intersected": 0}
-    left, right, ro = _relative_pair(orientation, bundle, coords, pair, sigma)
+    left, right, ro = _relative_pair(bundle, coords, pair, sigma)
     report["pair"] = (left, right)
     points = {q: np.asarray(x, float) for q, x in ro.model_points.items()}
     photos = {left: np.asarray(ro.exterior_left, float), right: np.asarray(ro.exterior_right, float)}
-    _build_block(orientation, bundle, coords, interiors, photos, points, report)
+    _build_block(bundle, coords, interiors, photos, points, report)
     scale, R, C = _sequential_orientation(bundle, points, photos, up, report)
     points = {q: scale * np.asarray(x, float) @ R.T + C for q, x in points.items()}
     photos = {k: photo_in_object_space(e, scale, R, C) for k, e in photos.items()}
@@ -89,7 +92,7 @@ def _full_control_points(bundle):
             and item.value is not None and all(v is not None for v in item.value)}
 
 
-def _relative_pair(orientation, bundle, coords, pair, sigma):
+def _relative_pair(bundle, coords, pair, sigma):
     """(left, right, RelativeOrientation) of ``pair``, or of the first of the five pairs with most common points."""
     pairs = [pair] if pair is not None else sorted(
         ((a, b) for i, a in enumerate(coords) for b in list(coords)[i + 1:]),
@@ -108,9 +111,9 @@ def _relative_pair(orientation, bundle, coords, pair, sigma):
     raise first_error or BundleError("initial values: no photo pair to orient relatively")
 
 
-def _build_block(orientation, bundle, coords, interiors, photos, points, report):
+def _build_block(bundle, coords, interiors, photos, points, report):
     """Resect the further photos and intersect the further points in the model frame (fills photos, points)."""
-    _intersect_new(orientation, coords, photos, interiors, points, report)
+    _intersect_new(coords, photos, interiors, points, report)
     while len(photos) < len(bundle.photos):
         known = {k: len(coords[k].keys() & points.keys()) for k in bundle.photos if k not in photos}
         k = max(known, key=known.get)
@@ -121,7 +124,7 @@ def _build_block(orientation, bundle, coords, interiors, photos, points, report)
         photos[k] = np.asarray(resection.resection({q: points[q] for q in ids}, {q: coords[k][q] for q in ids},
                                                      interiors[k], photo_id=k), float)
         report["resected"].append(k)
-        _intersect_new(orientation, coords, photos, interiors, points, report)
+        _intersect_new(coords, photos, interiors, points, report)
     missing = [q for q in bundle.points if q not in points and q not in _full_control_points(bundle)]
     if missing:
         raise BundleError(f"initial values: points {missing[:5]} could not be intersected")
@@ -129,7 +132,6 @@ def _build_block(orientation, bundle, coords, interiors, photos, points, report)
 
 def _sequential_orientation(bundle, model, exteriors, up, report):
     """(s, R, C) of Eq. (1), X = s R x + C, of the block from the control it holds."""
-    from ..model.control import MIN_POINTS
     cameras = {k: np.asarray(e[3:], float) for k, e in exteriors.items()}
     known = set(model) | set(cameras)
     items = []
@@ -139,7 +141,6 @@ def _sequential_orientation(bundle, model, exteriors, up, report):
             items.append(item)
         elif len(inside) >= MIN_POINTS[item.kind] and item.kind not in ("distance", "angle", "horizontal_angle",
                                                                         "vertical_angle", "control_point"):
-            from dataclasses import replace
             items.append(replace(item, points=tuple(inside)))
     report["absolute_orientation_items"], report["absolute_orientation_skipped"] = [], []
     parameters, R = _absolute_orientation(model, cameras, items, up, report)
@@ -164,8 +165,6 @@ def _radius_ratios(items, lookup, scale):
     (the sphere conditions, Eq. (50), are far from linear in a large scale
     change).
     """
-    from .bundle_terms import fit_circle, fit_sphere
-    from ..model.control import ControlError
     out = []
     for item in items:
         if item.kind not in ("sphere", "circle") or item.value is None:
@@ -186,8 +185,6 @@ def _absolute_orientation(model, cameras, items, up, report):
     identity = np.array([1.0, 0, 0, 0, 0, 0, 0])
     if not items:
         return identity, np.eye(3)
-    from ..sequential.holding import PARAMETERS
-    from ..sequential.absolute_orientation import absolute_orientation
 
     class _Model:
         model_points, camera_stations, sigma = model, cameras, None
@@ -249,7 +246,7 @@ SEQUENTIAL_PRIORITY = ("control_point", "vertical_line", "horizontal_plane", "ho
                        "plane", "line")
 
 
-def _intersect_new(orientation, coords, photos, interiors, points, report):
+def _intersect_new(coords, photos, interiors, points, report):
     """Intersect every point seen on two or more oriented photos that has no value yet."""
     new = sorted({q for k in photos for q in coords[k] if q not in points
                   and sum(q in coords[m] for m in photos) >= 2}, key=str)

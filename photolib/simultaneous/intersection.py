@@ -3,7 +3,7 @@ Gauss-Newton."""
 import numpy as np
 
 from ..generated.collinearity import collinearity
-from .rays import OrientationError, _finite, _ray_directions, _sum_by, rotation_matrices
+from .rays import OrientationError, _finite, _ray_directions, rotation_matrices, _sum_by
 
 __all__ = ["intersection", "intersect_points"]
 

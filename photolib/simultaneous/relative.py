@@ -4,13 +4,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .attitude import collinearity_at, opk_jacobian
 from ..generated.collinearity import collinearity
 from ..model.rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
-from .rays import (OrientationError, _check_interior, _finite, _hartley, _homogeneous, _normalized_rays,
-                   _null_vector, _scaled_condition, _scaled_conditions, in_front, in_front_at,
-                   rotation_matrices)
+from .attitude import collinearity_at, opk_jacobian
 from .intersection import _linear_intersection
+from .rays import (OrientationError, _check_interior, _finite, _hartley, _homogeneous, in_front, in_front_at,
+                   _normalized_rays, _null_vector, rotation_matrices, _scaled_condition, _scaled_conditions)
 
 __all__ = ["RelativeOrientation", "relative_orientation"]
 

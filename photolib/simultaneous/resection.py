@@ -2,10 +2,10 @@
 on Eq. (26)."""
 import numpy as np
 
-from .attitude import collinearity_at, opk_jacobian
 from ..model.rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
-from .rays import (OrientationError, _check_interior, _finite, _hartley, _homogeneous, _nearest_rotation,
-                   _normalized_rays, _null_vector, _scaled_condition, in_front_at)
+from .attitude import collinearity_at, opk_jacobian
+from .rays import (OrientationError, _check_interior, _finite, _hartley, _homogeneous, in_front_at,
+                   _nearest_rotation, _normalized_rays, _null_vector, _scaled_condition)
 
 __all__ = ["resection"]
 

@@ -3,10 +3,10 @@ import math
 
 import numpy as np
 
-from ..sequential.absolute_orientation import absolute_orientation
 from ..model.control import ControlError
-from ..sequential.paper import equivalences, paper_cases
+from ..sequential.absolute_orientation import absolute_orientation
 from ..sequential.cases import CASE_FUNCTIONS, case_truth, solve_case
+from ..sequential.paper import equivalences, paper_cases
 from ..simulation.stereo import CASES, case_scene
 
 ORDER = 10

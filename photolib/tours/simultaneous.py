@@ -1,9 +1,9 @@
 """Tour section: the simultaneous system (bundle with relative control), Eq. (26)-(54)."""
 import numpy as np
 
-from ..simultaneous.bundle import Bundle
 from ..model.geometry import best_similarity
 from ..simulation.mission import simulate_mission
+from ..simultaneous.bundle import Bundle
 
 ORDER = 20
 TITLE = "Simultaneous system: bundle adjustment with relative control (Eq. 26-54)"

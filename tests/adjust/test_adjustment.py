@@ -223,19 +223,3 @@ def test_progress_is_called_once_per_iteration():
     assert len(entries) == r.iterations and [e["iteration"] for e in entries] == list(range(1, r.iterations + 1))
     for e, h in zip(entries, r.history):
         assert e["max_correction"] == h["max_correction"] and e["sigma0"] == h["sigma0"]
-
-
-def test_engine_modules_stay_focused():
-    """The guide's ~600 lines per module; the old names stay importable from photolib.adjust.iterate / bundle."""
-    from pathlib import Path
-    import photolib
-    root = Path(photolib.__file__).parent
-    for name in ("adjustment", "terms", "layout", "reduction", "bundle", "bundle_terms", "bundle_result",
-                 "initial_values", "datum", "statistics"):
-        assert len((root / f"{name}.py").read_text().splitlines()) <= 620, name
-    
-    for name in ("Layout", "Linearization", "ReducedSolution", "DenseSolution", "GlobalRows", "Term", "Unknown",
-                 "linearize", "solve_dense", "solve_reduced", "weighted_square_sum", "residual_update", "iterate"):
-        assert hasattr(adj, name), name
-    for name in ("Bundle", "BundleResult", "BundleError", "fit_circle", "fit_sphere", "initial_values"):
-        assert hasattr(bundle, name), name

@@ -322,16 +322,16 @@ def test_angles_alone_fix_nothing_and_are_adjusted_from_the_papers_path():
 
 def test_initial_values_fall_back_to_the_model_when_the_orientation_is_unusable(monkeypatch):
     """An absolute orientation whose parameters stay free (or are absurd) is not used: the unit-base model is."""
-    from photolib.sequential import absolute_orientation as ao
+    from photolib.simultaneous import initial_values as start
     m, control = _scene("surface_angles")
-    real = ao.absolute_orientation
+    real = start.absolute_orientation
 
     def unusable(model, items, sigma=None, up=None, **options):
         result = real(model, items, sigma=sigma, up=up, **options)
         result.parameters["s"] = 1e-7                          # a collapsed scale ...
         result.status["s"] = "free"                            # ... that nothing determined
         return result
-    monkeypatch.setattr(ao, "absolute_orientation", unusable)
+    monkeypatch.setattr(start, "absolute_orientation", unusable)
     b = Bundle.from_mission(m, control=control)
     report = b.initial_values()
     assert report["absolute_orientation"] is None and report["absolute_orientation_skipped"]
