@@ -32,7 +32,7 @@ from ..generated.sequential import absolute_control, absolute_control_increment
 from ..model.control import ControlError
 from .increments import (LEVEL_FORMS, absolute_control_at_increment, at_increment, level_at_increment,
                          rotation_step)
-from .singularity import _bordered_scale
+from .singularity import bordered_scale
 
 __all__ = ["AdjustmentError", "NotDeterminedError", "Observations", "Chain", "Term", "assemble",
     "independent_rows", "cofactor_of_conditions", "condition_blocks", "block_eigh", "Adjustment",
@@ -379,11 +379,11 @@ def independent_rows(A, variances, tol=1e-9):
 def _euler_covariance(terms, x, l, q, rows, cols, names, context, fallback):
     """(N, Qxx, cond) of the estimates in omega, phi, kappa at the solution; ``fallback`` where singular."""
     F, A, B, items = assemble(terms, x, l, rows)
-    Mi = _weight_of_conditions(cofactor_of_conditions(A, q), items, context)
+    Mi = weight_of_conditions(cofactor_of_conditions(A, q), items, context)
     Bs = B[:, cols]
     N = Bs.T @ Mi @ Bs
     try:
-        _, Qxx, cond = _solve_normal(N, np.zeros(len(cols)), 0, [names[c] for c in cols], context)
+        _, Qxx, cond = solve_normal(N, np.zeros(len(cols)), 0, [names[c] for c in cols], context)
     except NotDeterminedError:
         return fallback
     return N, Qxx, cond
@@ -462,7 +462,7 @@ def block_eigh(M):
     return w[order], V[:, order]
 
 
-def _weight_of_conditions(M, items, context):
+def weight_of_conditions(M, items, context):
     """(A Q A^T)^-1, with a clear error when some conditions carry no error or are dependent.
 
     Unit-free: a condition without error has a zero diagonal (its conditions differ in units, a
@@ -488,7 +488,7 @@ def _weight_of_conditions(M, items, context):
     return inverse * Ds[:, None] * Ds[None, :]
 
 
-def _solve_normal(N, g, nullity, names, context):
+def solve_normal(N, g, nullity, names, context):
     """dx with N dx = g; minimum norm (scaled) over the known free directions when nullity > 0."""
     u = N.shape[0]
     if u == 0 or nullity >= u:          # nothing to estimate: every direction is free
@@ -500,7 +500,7 @@ def _solve_normal(N, g, nullity, names, context):
         dead = [names[k] for k in np.flatnonzero(~(d > 0))]
         if dead:
             raise NotDeterminedError(f"{context}: the control does not determine {', '.join(dead)}")
-        Ds = _bordered_scale(N)        # Jacobi scaling (photolib.adjust.singularity): D N D has a unit diagonal
+        Ds = bordered_scale(N)        # Jacobi scaling (photolib.adjust.singularity): D N D has a unit diagonal
     else:                              # round-off columns of the known free directions stay unscaled
         Ds = 1.0 / np.sqrt(np.where(d > 1e-14 * max(d.max(), 1e-300), d, 1.0))
     w, V = np.linalg.eigh(N * Ds[:, None] * Ds[None, :])
@@ -561,10 +561,10 @@ def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, co
         if not (np.all(np.isfinite(F)) and np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
             raise AdjustmentError(f"{context}: the conditions cannot be evaluated (degenerate geometry)")
         w = F - A @ v
-        Mi = _weight_of_conditions(cofactor_of_conditions(A, q), items, context)
+        Mi = weight_of_conditions(cofactor_of_conditions(A, q), items, context)
         Bs = B[:, cols]
         N = Bs.T @ Mi @ Bs
-        dx, Qxx, cond = _solve_normal(N, -Bs.T @ Mi @ w, nullity, [names[c] for c in cols], context)
+        dx, Qxx, cond = solve_normal(N, -Bs.T @ Mi @ w, nullity, [names[c] for c in cols], context)
         k = -Mi @ (Bs @ dx + w)
         v_new = q * (A.T @ k)
         x = rotation_step(x, cols, dx, local)

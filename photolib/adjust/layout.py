@@ -49,7 +49,7 @@ class _UnionFind:
 
 
 @dataclass
-class _Ref:
+class Ref:
     """Where a block of rows/columns lives: reduced address ('y'), group ('g') or global row ('k')."""
     kind: str
     base: np.ndarray              # y: address; g: local offset; k: global row
@@ -214,18 +214,18 @@ class Layout:
         return 6 * (self.n_photos + 1)           # with the dummy photo used for padding
 
     def ref(self, unknown):
-        """The _Ref of an Unknown block."""
+        """The Ref of an Unknown block."""
         if unknown.kind == "photo":
-            return _Ref("y", 6 * unknown.index + unknown.columns[0], unknown.size,
+            return Ref("y", 6 * unknown.index + unknown.columns[0], unknown.size,
                         photo=unknown.index, column=unknown.columns[0])
         node = self._node(unknown)
-        return _Ref("g", self.node_local[node] + unknown.columns[0], unknown.size, group=self.node_group[node])
+        return Ref("g", self.node_local[node] + unknown.columns[0], unknown.size, group=self.node_group[node])
 
     def row_ref(self, term_index, n_rows):
         kind, base, groups = self.term_rows[term_index]
         if kind == "k":
-            return _Ref("k", base, n_rows)
-        return _Ref("g", self.group_unknowns[groups] + base, n_rows, group=groups)
+            return Ref("k", base, n_rows)
+        return Ref("g", self.group_unknowns[groups] + base, n_rows, group=groups)
 
     def members(self, group):
         """Point and shape indices of one group (for messages)."""

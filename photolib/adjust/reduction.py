@@ -27,9 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .layout import _Ref
-from .singularity import (CONDITION_LIMIT, _bordered_scale, _equilibrated_condition, global_conflict,
-                          _scaled_condition, _singular_group)
+from .layout import Ref
+from .singularity import (CONDITION_LIMIT, bordered_scale, equilibrated_condition, global_conflict,
+                          _scaled_condition, singular_group)
 from .terms import SIZES, ConstraintConflictError, SingularSystemError, Unknown, matvec as _mv
 
 __all__ = ["ReducedSolution", "DenseSolution", "solve_reduced", "solve_dense"]
@@ -150,10 +150,10 @@ def _assemble(lin, sink, global_rows):
         offset = n_static
         for gr in global_rows:
             for unknown, coeff in gr.blocks:
-                rows = _Ref("k", np.full(len(unknown.index), offset), gr.n_rows)
+                rows = Ref("k", np.full(len(unknown.index), offset), gr.n_rows)
                 _add_constraint(sink, rows, L.ref(unknown), coeff)
             if gr.rhs is not None:
-                sink.add_rhs(_Ref("k", np.array([offset]), gr.n_rows), np.asarray(gr.rhs)[None, :])
+                sink.add_rhs(Ref("k", np.array([offset]), gr.n_rows), np.asarray(gr.rhs)[None, :])
             offset += gr.n_rows
 
 
@@ -191,7 +191,7 @@ class _Elimination:
     V: np.ndarray                 # (n, d, nk)  Minv Kk
     t: np.ndarray                 # (n, d)      Minv b_g
     addr: np.ndarray              # (n, 6w) reduced addresses of the slots (dummy photo for padding)
-    scale: np.ndarray             # (n, d)      the unit-free scaling of M_g (_bordered_scale)
+    scale: np.ndarray             # (n, d)      the unit-free scaling of M_g (bordered_scale)
 
 
 class ReducedSolution:
@@ -218,7 +218,7 @@ class ReducedSolution:
         S_yk = S_ky.T.copy()
         S_kk = np.zeros((self.nk, self.nk))
         self._shape_count = np.bincount(L.node_group[L.n_points:], minlength=L.n_groups)
-        y_scale = _bordered_scale(S_yy)                  # Jacobi on N_yy (before the elimination)
+        y_scale = bordered_scale(S_yy)                  # Jacobi on N_yy (before the elimination)
         k_norm2 = np.sum((S_ky * y_scale[None, :]) ** 2, axis=1)
         self.rhs_global = bk.copy()                      # -F of the global rows (for messages)
         self.eliminations = []
@@ -248,7 +248,7 @@ class ReducedSolution:
         self.keep = keep
         self.S = full[np.ix_(keep, keep)]
         self.b = np.concatenate([by, bk])[keep]
-        # the global rows to unit norm over the scaled unknowns, as in _bordered_scale of the whole system
+        # the global rows to unit norm over the scaled unknowns, as in bordered_scale of the whole system
         k_scale = np.where(k_norm2 > 0, 1.0 / np.sqrt(np.where(k_norm2 > 0, k_norm2, 1.0)), 1.0)
         scale = np.concatenate([np.where(y_scale > 0, y_scale, 1.0), k_scale])[keep]
         self.scale = scale
@@ -292,11 +292,11 @@ class ReducedSolution:
         u = L.group_unknowns[part][:, None]
         column = np.arange(d)[None, :]
         shapes = (column < u) & (column >= u - 4 * self._shape_count[part][:, None])
-        cond, scale = _equilibrated_condition(M, shapes)
+        cond, scale = equilibrated_condition(M, shapes)
         bad = ~np.isfinite(cond) | (cond > CONDITION_LIMIT)
         if bad.any():
             first = np.flatnonzero(bad)[0]
-            raise _singular_group(self.lin, int(part[first]), M[first], scale[first], cond[first])
+            raise singular_group(self.lin, int(part[first]), M[first], scale[first], cond[first])
         Minv = _scaled_inverse(M, scale)
         K = self._K(part, d, w, B)
         bg = B["bg"][L.b_off[part][:, None] + np.arange(d)[None, :]]
@@ -428,7 +428,7 @@ class DenseSolution:
         shapes = np.zeros(len(self.rhs), dtype=bool)
         if L.n_shapes:
             shapes[L.full_address(L.ref(Unknown("shape", np.arange(L.n_shapes))))[:, None] + np.arange(4)] = True
-        self.condition, scale = _equilibrated_condition(self.matrix, shapes)
+        self.condition, scale = equilibrated_condition(self.matrix, shapes)
         if not np.isfinite(self.condition) or self.condition > CONDITION_LIMIT:
             raise SingularSystemError(f"the bordered normal equations are singular (condition {self.condition:.1e})")
         Me = self.matrix * scale[:, None] * scale[None, :]

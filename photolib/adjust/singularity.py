@@ -2,14 +2,14 @@
 
 Whether a block [N C^T; C 0] of the bordered system is singular must not
 depend on the length unit, on the size of the network or on a uniform
-change of the sigmas.  :func:`_bordered_scale` gives the symmetric scaling D
+change of the sigmas.  :func:`bordered_scale` gives the symmetric scaling D
 (Jacobi on N, constraint rows of unit norm) under which D M D is the same in
 all these cases; its condition number is tested against
 :data:`CONDITION_LIMIT`, and the solves use the same D.  A singular block is
 then either dependent constraint rows (redundant or contradictory: a
 :class:`ConstraintConflictError` naming the items whose rows take part) or
 unknowns the observations do not determine (:func:`_dependent_rows` tells
-which, :func:`_singular_group` and :func:`global_conflict` word it).
+which, :func:`singular_group` and :func:`global_conflict` word it).
 """
 import numpy as np
 
@@ -17,10 +17,10 @@ from .terms import ConstraintConflictError, SingularSystemError, matvec as _mv
 
 __all__ = ["CONDITION_LIMIT", "global_conflict"]
 
-CONDITION_LIMIT = 1e12          # condition number of the unit-free D M D (_bordered_scale) treated as singular
+CONDITION_LIMIT = 1e12          # condition number of the unit-free D M D (bordered_scale) treated as singular
 
 
-def _bordered_scale(M, from_rows=None):
+def bordered_scale(M, from_rows=None):
     """Unit-free symmetric scaling D of a stack of bordered matrices [N C^T; C 0] (see below).
 
     * an unknown with N_ii > 0: Jacobi, D_i = 1 / sqrt(N_ii), so D N D has a unit diagonal;
@@ -48,10 +48,10 @@ def _bordered_scale(M, from_rows=None):
     return np.where(rest, 1.0 / np.where(rest & (largest > 0), largest, 1.0), scale)
 
 
-def _equilibrated_condition(M, from_rows=None):
+def equilibrated_condition(M, from_rows=None):
     """(condition numbers, scale) of a stack of bordered matrices in the unit-free scaling of
-    :func:`_bordered_scale`: the quantity tested against :data:`CONDITION_LIMIT`."""
-    scale = _bordered_scale(M, from_rows)
+    :func:`bordered_scale`: the quantity tested against :data:`CONDITION_LIMIT`."""
+    scale = bordered_scale(M, from_rows)
     return _scaled_condition(M, scale), scale
 
 
@@ -103,7 +103,7 @@ def _dependent_rows(C, N):
     return bool(ratio2[-1] < determined), U[:, weak], float(s_all[-1] / max(s_all[0], 1e-300))
 
 
-def _singular_group(lin, group, M, scale, condition):
+def singular_group(lin, group, M, scale, condition):
     """The error for a singular group block: dependent (redundant or contradictory) constraints, or
     undetermined points, decided on the unit-free block D M D (:func:`_dependent_rows`)."""
     L, P = lin.layout, lin.parameters

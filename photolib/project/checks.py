@@ -1,7 +1,7 @@
 """Checking the fields of a project file: the collector of problems and the checks of each kind of field.
 
 Every check records what is wrong (the item and the problem) in an
-:class:`_Errors` instead of raising, so that the whole file is checked
+:class:`Errors` instead of raising, so that the whole file is checked
 and every problem reported together as one :class:`ProjectError`, grouped
 and bounded (a problem that repeats is one line).  Used by
 photolib.project for both forms of file.
@@ -42,7 +42,7 @@ class ProjectError(ValueError):
         super().__init__(head + "\n" + "\n".join(lines))
 
 
-class _Errors:
+class Errors:
     """The problems found, grouped by their text and bounded in memory and in output.
 
     A problem that repeats (one typo used by 36 items, a million unseen
@@ -82,12 +82,12 @@ class _Errors:
             raise ProjectError(self.source, self.messages, count=self.count, hidden=len(self.hidden))
 
 
-def _type_name(value):
+def type_name(value):
     return {dict: "an object", list: "a list", str: "a string", bool: "true/false",
             type(None): "null", int: "a number", float: "a number"}.get(type(value), type(value).__name__)
 
 
-def _is_number(value):
+def is_number(value):
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
@@ -98,14 +98,14 @@ MAX_MAGNITUDE = 1e100
 SIGMA_RANGE = (1e-12, 1e12)
 
 
-def _check_number(errors, where, name, value, *, positive=False, integer=False, sigma_factor=None):
+def check_number(errors, where, name, value, *, positive=False, integer=False, sigma_factor=None):
     """The value as float, or None after recording what is wrong with it.
 
     ``sigma_factor`` (metres or radians per file unit) marks a standard
     deviation and checks it against :data:`SIGMA_RANGE`.
     """
-    if not _is_number(value):
-        errors.add(where, f"{name} must be a number, got {_type_name(value)} {_short(value)}")
+    if not is_number(value):
+        errors.add(where, f"{name} must be a number, got {type_name(value)} {short(value)}")
         return None
     try:
         number = float(value)
@@ -115,7 +115,7 @@ def _check_number(errors, where, name, value, *, positive=False, integer=False, 
         errors.add(where, f"{name} is NaN")
         return None
     if not math.isfinite(number) or abs(number) > MAX_MAGNITUDE:
-        errors.add(where, f"{name} is too large ({_short(value, 24)}; at most {MAX_MAGNITUDE:g} in magnitude)"
+        errors.add(where, f"{name} is too large ({short(value, 24)}; at most {MAX_MAGNITUDE:g} in magnitude)"
                    if math.isfinite(number) or isinstance(value, int)
                    else f"{name} is not finite ({value}: infinity, or a number beyond 1e308)")
         return None
@@ -136,7 +136,7 @@ def _check_number(errors, where, name, value, *, positive=False, integer=False, 
     return number
 
 
-def _short(value, width=40):
+def short(value, width=40):
     """At most ``width`` characters of a value's JSON, for messages."""
     try:
         text = json.dumps(value, ensure_ascii=True)
@@ -145,16 +145,16 @@ def _short(value, width=40):
     return text if len(text) <= width else text[:width - 3] + "..."
 
 
-def _number_field(errors, where, obj, key, *, required=True, positive=False, integer=False, sigma_factor=None):
+def number_field(errors, where, obj, key, *, required=True, positive=False, integer=False, sigma_factor=None):
     if key not in obj or (obj[key] is None and not required):
         if required:
             errors.add(where, f"missing field {key!r}")
         return None
-    return _check_number(errors, where, f"field {key!r}", obj[key], positive=positive, integer=integer,
+    return check_number(errors, where, f"field {key!r}", obj[key], positive=positive, integer=integer,
                          sigma_factor=sigma_factor)
 
 
-def _vector_field(errors, where, obj, key, size, *, required=False, positive=False, sigma_factor=None):
+def vector_field(errors, where, obj, key, size, *, required=False, positive=False, sigma_factor=None):
     """A list of ``size`` numbers as a tuple of floats, or None (null is the same as absent)."""
     if key not in obj or obj[key] is None:
         if required:
@@ -162,14 +162,14 @@ def _vector_field(errors, where, obj, key, size, *, required=False, positive=Fal
         return None
     value = obj[key]
     if not isinstance(value, list) or len(value) != size:
-        errors.add(where, f"field {key!r} must be a list of {size} numbers, got {_short(value, 60)}")
+        errors.add(where, f"field {key!r} must be a list of {size} numbers, got {short(value, 60)}")
         return None
-    numbers = [_check_number(errors, where, f"{key}[{k}]", v, positive=positive, sigma_factor=sigma_factor)
+    numbers = [check_number(errors, where, f"{key}[{k}]", v, positive=positive, sigma_factor=sigma_factor)
                for k, v in enumerate(value)]
     return None if any(n is None for n in numbers) else tuple(numbers)
 
 
-def _sigma_field(errors, where, obj, key, size, factor, *, required=False):
+def sigma_field(errors, where, obj, key, size, factor, *, required=False):
     """A standard deviation: one positive number (used for every component) or ``size`` of them.
 
     ``factor`` converts the file's unit to metres or radians (for the range check).
@@ -180,8 +180,8 @@ def _sigma_field(errors, where, obj, key, size, factor, *, required=False):
         return None
     value = obj[key]
     if isinstance(value, list):
-        return _vector_field(errors, where, obj, key, size, positive=True, sigma_factor=factor)
-    number = _check_number(errors, where, f"field {key!r}", value, positive=True, sigma_factor=factor)
+        return vector_field(errors, where, obj, key, size, positive=True, sigma_factor=factor)
+    number = check_number(errors, where, f"field {key!r}", value, positive=True, sigma_factor=factor)
     return None if number is None else (number,) * size
 
 
@@ -189,7 +189,7 @@ def _sigma_field(errors, where, obj, key, size, factor, *, required=False):
 MAX_ID_LENGTH = 200
 
 
-def _id_problem(value):
+def id_problem(value):
     """What is wrong with ``value`` as an id (None when it is a valid one).
 
     An id is a non-empty string (a number is read as its string) of at most
@@ -197,7 +197,7 @@ def _id_problem(value):
     surrogates (which no file or terminal can encode).
     """
     if isinstance(value, bool) or not isinstance(value, (str, int)):
-        return f"must be a string, got {_type_name(value)} {_short(value, 24)}"
+        return f"must be a string, got {type_name(value)} {short(value, 24)}"
     text = str(value) if not isinstance(value, int) or abs(value) < 10 ** 30 else ""
     if not text:
         return "must be a non-empty string" if value == "" else "is a number too long for an id"
@@ -209,31 +209,31 @@ def _id_problem(value):
     return None
 
 
-def _id_field(errors, where, obj, key="id"):
+def id_field(errors, where, obj, key="id"):
     """The id under ``key`` as a string, or None after recording what is wrong."""
     if key not in obj:
         errors.add(where, f"missing field {key!r}")
         return None
-    problem = _id_problem(obj[key])
+    problem = id_problem(obj[key])
     if problem:
         errors.add(where, f"field {key!r} {problem}")
         return None
     return str(obj[key])
 
 
-def _quote(text, width=60):
+def quote(text, width=60):
     """repr of a name or id, at most ``width`` characters (surrogates and controls escaped)."""
-    text = repr(text) if isinstance(text, str) else _short(text, width)
+    text = repr(text) if isinstance(text, str) else short(text, width)
     return text if len(text) <= width else text[:width - 4] + "...'"
 
 
-def _text_field(errors, where, obj, key):
+def text_field(errors, where, obj, key):
     """An optional free text (a title, a name): a string without lone surrogates, "" when absent or null."""
     value = obj.get(key)
     if value is None:
         return ""
     if not isinstance(value, str):
-        errors.add(where, f"field {key!r} must be a string, got {_type_name(value)} {_short(value, 24)}")
+        errors.add(where, f"field {key!r} must be a string, got {type_name(value)} {short(value, 24)}")
         return ""
     try:
         value.encode("utf-8")
@@ -246,13 +246,13 @@ def _text_field(errors, where, obj, key):
     return value
 
 
-def _unknown_fields(errors, where, obj, known):
+def unknown_fields(errors, where, obj, known):
     for key in obj:
         if key not in known and key not in COMMENT_KEYS:
-            errors.add(where, f"unknown field {_quote(key)} (known fields: {', '.join(known)})")
+            errors.add(where, f"unknown field {quote(key)} (known fields: {', '.join(known)})")
 
 
-def _object_list(errors, data, key, *, required=True):
+def object_list(errors, data, key, *, required=True):
     """The list under ``key`` keeping only its objects (others are reported); null is absent."""
     if key not in data or (data[key] is None and not required):
         if required:
@@ -260,19 +260,19 @@ def _object_list(errors, data, key, *, required=True):
         return []
     items = data[key]
     if not isinstance(items, list):
-        errors.add(key, f"must be a list, got {_type_name(items)}")
+        errors.add(key, f"must be a list, got {type_name(items)}")
         return []
     out = []
     for i, item in enumerate(items):
         if isinstance(item, dict):
             out.append((i, item))
         else:
-            errors.add(f"{key}[{i}]", f"must be an object, got {_type_name(item)}")
+            errors.add(f"{key}[{i}]", f"must be an object, got {type_name(item)}")
     return out
 
 
 def _label(section, i, item, *keys):
     """``photos[2] (id 'P3')`` or ``photo_coordinates[17] (photo 'P3', point 'rock_2')``."""
-    parts = [f"{k} {_quote(item[k], 40)}" for k in keys
-             if isinstance(item.get(k), (str, int)) and not isinstance(item.get(k), bool) and not _id_problem(item[k])]
+    parts = [f"{k} {quote(item[k], 40)}" for k in keys
+             if isinstance(item.get(k), (str, int)) and not isinstance(item.get(k), bool) and not id_problem(item[k])]
     return f"{section}[{i}]" + (f" ({', '.join(parts)})" if parts else "")

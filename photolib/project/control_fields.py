@@ -3,15 +3,15 @@ every error is collected with the item it belongs to."""
 import math
 
 from ..model.control import EXACT_POINTS, KINDS, MIN_POINTS, ControlError, ControlItem
-from .checks import (_check_number, _id_problem, _label, _object_list, _quote, _short, _sigma_field,
-                     _text_field, _type_name, _unknown_fields)
+from .checks import (check_number, id_problem, _label, object_list, quote, short, sigma_field, text_field,
+                     type_name, unknown_fields)
 from .format import ANGLE_VALUED, AXES, CAMERA_KINDS, CONTROL_FIELDS, LENGTH_VALUED, NO_VALUE, VALUE_REQUIRED
 
 
-def _control_items(errors, data, units, object_ids, camera_ids):
+def control_items(errors, data, units, object_ids, camera_ids):
     """ControlItems of the ``control`` section, values converted to SI / radians."""
     items, origin = [], []
-    for i, raw in _object_list(errors, data, "control", required=False):
+    for i, raw in object_list(errors, data, "control", required=False):
         where = _label("control", i, raw, "name", "type")
         item = _control_item(errors, where, raw, units, object_ids, camera_ids)
         if item is not None:
@@ -21,13 +21,13 @@ def _control_items(errors, data, units, object_ids, camera_ids):
 
 
 def _control_item(errors, where, raw, units, object_ids, camera_ids):
-    _unknown_fields(errors, where, raw, CONTROL_FIELDS)
+    unknown_fields(errors, where, raw, CONTROL_FIELDS)
     kind = raw.get("type")
     if kind is None:
         errors.add(where, f"missing field 'type' (one of {', '.join(KINDS)})")
         return None
     if not isinstance(kind, str) or kind not in KINDS:
-        errors.add(where, f"unknown control type {_short(kind)}; known types: {', '.join(KINDS)}")
+        errors.add(where, f"unknown control type {short(kind)}; known types: {', '.join(KINDS)}")
         return None
     ids = _control_point_ids(errors, where, raw, kind, object_ids, camera_ids)
     value, sigma = _control_value(errors, where, raw, kind, units)
@@ -35,19 +35,19 @@ def _control_item(errors, where, raw, units, object_ids, camera_ids):
     if axis is None:
         axis = ""
     if not isinstance(axis, str):
-        errors.add(where, f"field 'axis' must be a string, got {_type_name(axis)} {_short(axis, 24)}")
+        errors.add(where, f"field 'axis' must be a string, got {type_name(axis)} {short(axis, 24)}")
         return None
     if axis:
         allowed = AXES.get(kind, ())
         if axis not in allowed:
-            errors.add(where, f"axis {_short(axis)} is not allowed for a {kind}"
+            errors.add(where, f"axis {short(axis)} is not allowed for a {kind}"
                        + (f" (allowed: {', '.join(allowed)})" if allowed else " (it takes no axis)"))
             return None
     count = errors.count
-    name = _text_field(errors, where, raw, "name")
+    name = text_field(errors, where, raw, "name")
     if errors.count > count:
         return None
-    if ids is None or value is _BAD or sigma is _BAD:
+    if ids is None or value is BAD or sigma is BAD:
         return None
     try:
         return ControlItem(kind, tuple(ids), value=value, sigma=sigma, name=name, axis=axis)
@@ -56,7 +56,7 @@ def _control_item(errors, where, raw, units, object_ids, camera_ids):
         return None
 
 
-_BAD = object()
+BAD = object()
 
 
 def _control_point_ids(errors, where, raw, kind, object_ids, camera_ids):
@@ -64,10 +64,10 @@ def _control_point_ids(errors, where, raw, kind, object_ids, camera_ids):
         errors.add(where, "missing field 'points' (the ids of the points involved)")
         return None
     ids = raw["points"]
-    if not isinstance(ids, list) or any(_id_problem(p) for p in ids):
-        problem = "" if not isinstance(ids, list) else f" (points[{next(k for k, p in enumerate(ids) if _id_problem(p))}] "\
-            f"{_id_problem(next(p for p in ids if _id_problem(p)))})"
-        errors.add(where, f"field 'points' must be a list of ids, got {_short(ids, 60)}{problem}")
+    if not isinstance(ids, list) or any(id_problem(p) for p in ids):
+        problem = "" if not isinstance(ids, list) else f" (points[{next(k for k, p in enumerate(ids) if id_problem(p))}] "\
+            f"{id_problem(next(p for p in ids if id_problem(p)))})"
+        errors.add(where, f"field 'points' must be a list of ids, got {short(ids, 60)}{problem}")
         return None
     ids = [str(p) for p in ids]
     ok = True
@@ -81,21 +81,21 @@ def _control_point_ids(errors, where, raw, kind, object_ids, camera_ids):
     seen = set()
     for p in ids:
         if p in seen:
-            errors.add(where, f"point {_quote(p)} is listed twice")
+            errors.add(where, f"point {quote(p)} is listed twice")
             ok = False
         seen.add(p)
         if p in camera_ids and kind not in CAMERA_KINDS:
-            errors.add(where, f"{_quote(p)} is a camera station; a {kind} takes object points only "
+            errors.add(where, f"{quote(p)} is a camera station; a {kind} takes object points only "
                        f"(camera stations may enter: {', '.join(CAMERA_KINDS)})")
             ok = False
         elif p not in object_ids and p not in camera_ids:
-            errors.add(where, f"unknown point id {_quote(p)}")
+            errors.add(where, f"unknown point id {quote(p)}")
             ok = False
     return ids if ok else None
 
 
 def _control_value(errors, where, raw, kind, units):
-    """(value, sigma) in SI / radians, None where absent, _BAD after an error."""
+    """(value, sigma) in SI / radians, None where absent, BAD after an error."""
     if kind == "control_point":
         return _control_point_value(errors, where, raw.get("value"), raw.get("sigma"), units)
     factor = units.to_m if kind in LENGTH_VALUED else units.to_rad
@@ -104,63 +104,63 @@ def _control_value(errors, where, raw, kind, units):
     if value is None:
         if kind in VALUE_REQUIRED:
             errors.add(where, f"missing field 'value' (a {kind} needs its known value, in {unit})")
-            return _BAD, _BAD
+            return BAD, BAD
         if raw.get("sigma") is not None:
             errors.add(where, "field 'sigma' is given but there is no observed 'value'")
-            return _BAD, _BAD
+            return BAD, BAD
         return None, None
     if kind in NO_VALUE:
         errors.add(where, f"a {kind} takes no 'value' (it is a constraint without an observed quantity)")
-        return _BAD, _BAD
-    v = _check_number(errors, where, "field 'value'", value, positive=kind in LENGTH_VALUED)
+        return BAD, BAD
+    v = check_number(errors, where, "field 'value'", value, positive=kind in LENGTH_VALUED)
     s = None
     if raw.get("sigma") is not None:
-        s = _check_number(errors, where, "field 'sigma'", raw["sigma"], positive=True, sigma_factor=factor)
+        s = check_number(errors, where, "field 'sigma'", raw["sigma"], positive=True, sigma_factor=factor)
         if s is None:
-            return _BAD, _BAD
+            return BAD, BAD
     if v is None:
-        return _BAD, _BAD
+        return BAD, BAD
     if ("angle" if kind in ANGLE_VALUED else "length") in units.unknown:
-        return _BAD, _BAD          # the unit is already reported; the value cannot be read
+        return BAD, BAD          # the unit is already reported; the value cannot be read
     v *= factor
     if kind in ANGLE_VALUED and not (0.0 < v < math.pi):
         errors.add(where, f"an angle must lie strictly between 0 and 180 deg, got {value} {unit}")
-        return _BAD, _BAD
+        return BAD, BAD
     return v, (None if s is None else s * factor)
 
 
 def _control_point_value(errors, where, value, sigma, units):
     """Coordinates (X, Y, Z) with None where unknown, and their sigmas, in metres."""
     if isinstance(value, dict):
-        _unknown_fields(errors, where, value, ("X", "Y", "Z"))
+        unknown_fields(errors, where, value, ("X", "Y", "Z"))
         value = [value.get(k) for k in ("X", "Y", "Z")]
     if not isinstance(value, list) or len(value) != 3:
-        errors.add(where, f"control coordinates must be [X, Y, Z] (null where unknown), got {_short(value, 60)}")
-        return _BAD, _BAD
+        errors.add(where, f"control coordinates must be [X, Y, Z] (null where unknown), got {short(value, 60)}")
+        return BAD, BAD
     coords = []
     for axis, c in zip("XYZ", value):
         if c is None:
             coords.append(None)
             continue
-        number = _check_number(errors, where, f"control coordinate {axis}", c)
+        number = check_number(errors, where, f"control coordinate {axis}", c)
         if number is None:
-            return _BAD, _BAD
+            return BAD, BAD
         coords.append(number * units.to_m)
     if all(c is None for c in coords):
         errors.add(where, "control point has no known coordinate (X, Y and Z are all null)")
-        return _BAD, _BAD
+        return BAD, BAD
     if sigma is None:
         return tuple(coords), None
     if isinstance(sigma, list) and len(sigma) == 3 and any(s is None for s in sigma):
-        sig = [None if s is None else _check_number(errors, where, f"sigma[{k}]", s, positive=True,
+        sig = [None if s is None else check_number(errors, where, f"sigma[{k}]", s, positive=True,
                                                    sigma_factor=units.to_m)
                for k, s in enumerate(sigma)]
         if any(s is None and r is not None for s, r in zip(sig, sigma)):
-            return _BAD, _BAD
+            return BAD, BAD
     else:
-        sig = _sigma_field(errors, where, {"sigma": sigma}, "sigma", 3, units.to_m)
+        sig = sigma_field(errors, where, {"sigma": sigma}, "sigma", 3, units.to_m)
         if sig is None:
-            return _BAD, _BAD
+            return BAD, BAD
     return tuple(coords), tuple(None if s is None else s * units.to_m for s in sig)
 
 
@@ -168,11 +168,11 @@ def _point_control(errors, where, point_id, raw, units):
     """The ControlItem of a point's own ``control`` field, or None."""
     if not isinstance(raw, dict):
         errors.add(where, f"field 'control' must be an object like {{\"X\": 1.0, \"Y\": null, \"Z\": 2.0, "
-                   f"\"sigma\": 0.01}}, got {_type_name(raw)}")
+                   f"\"sigma\": 0.01}}, got {type_name(raw)}")
         return None
-    _unknown_fields(errors, where, raw, ("X", "Y", "Z", "sigma"))
+    unknown_fields(errors, where, raw, ("X", "Y", "Z", "sigma"))
     value, sigma = _control_point_value(errors, where, [raw.get(k) for k in "XYZ"], raw.get("sigma"), units)
-    if value is _BAD:
+    if value is BAD:
         return None
     try:
         return ControlItem("control_point", (point_id,), value=value, sigma=sigma, name=f"control point {point_id}")

@@ -8,9 +8,9 @@ units and radians).  They collect every problem and raise them together as
 one :class:`ProjectError`, each line naming the file, the item (by position
 and id) and what is wrong.
 """
-from .checks import (_Errors, _id_field, _id_problem, _is_number, _label, _number_field, _object_list, _quote,
-                     _short, _sigma_field, _text_field, _type_name, _unknown_fields, _vector_field)
-from .control_fields import _BAD, _control_items, _point_control
+from .checks import (Errors, id_field, id_problem, is_number, _label, number_field, object_list, quote, short,
+                     sigma_field, text_field, type_name, unknown_fields, vector_field)
+from .control_fields import BAD, control_items, _point_control
 from .format import (ANGLE_UNITS, CAMERA_STATION_FIELDS, DEFAULT_MODEL_OPTIONS, DEFAULT_OPTIONS,
                      EXTERIOR_ANGLES, EXTERIOR_POSITION, LENGTH_UNITS, MAX_ITERATIONS_RANGE, MODEL_FORMAT,
                      MODEL_OPTIONS, MODEL_POINT_FIELDS, MODEL_SECTIONS, PHOTO_COORDINATE_FIELDS, PHOTO_FIELDS,
@@ -23,21 +23,21 @@ __all__ = ["validate_project", "validate_model"]
 
 def _check_header(errors, data, expected_format, known_sections):
     if not isinstance(data, dict):
-        errors.add("file", f"must hold one JSON object, got {_type_name(data)}")
+        errors.add("file", f"must hold one JSON object, got {type_name(data)}")
         return False
     fmt = data.get("format")
     if fmt != expected_format:
         other = {PROJECT_FORMAT: "adjust", MODEL_FORMAT: "orient"}.get(fmt) if isinstance(fmt, str) else None
         hint = f" (a {fmt!r} file is for `python -m photolib {other}`)" if other else ""
-        errors.add("format", f"must be {expected_format!r}, got {_short(fmt)}{hint}")
+        errors.add("format", f"must be {expected_format!r}, got {short(fmt)}{hint}")
     version = data.get("version")
     if "version" not in data:
         errors.add("version", "missing field 'version'")
     elif not isinstance(version, int) or isinstance(version, bool) or version != VERSION:
-        what = "" if _is_number(version) else f" ({_type_name(version)})"
-        errors.add("version", f"unsupported version {_short(version)}{what}; this photolib reads version {VERSION}")
-    _text_field(errors, "title", data, "title")
-    _unknown_fields(errors, "file", data, known_sections)
+        what = "" if is_number(version) else f" ({type_name(version)})"
+        errors.add("version", f"unsupported version {short(version)}{what}; this photolib reads version {VERSION}")
+    text_field(errors, "title", data, "title")
+    unknown_fields(errors, "file", data, known_sections)
     return True
 
 
@@ -47,9 +47,9 @@ def _units(errors, data):
         errors.add("units", "missing section 'units' (e.g. {\"length\": \"m\", \"photo_length\": \"mm\", \"angle\": \"deg\"})")
         return Units(unknown=("length", "photo_length", "angle"))
     if not isinstance(raw, dict):
-        errors.add("units", f"must be an object, got {_type_name(raw)}")
+        errors.add("units", f"must be an object, got {type_name(raw)}")
         return Units(unknown=("length", "photo_length", "angle"))
-    _unknown_fields(errors, "units", raw, ("length", "photo_length", "angle"))
+    unknown_fields(errors, "units", raw, ("length", "photo_length", "angle"))
     chosen, unknown = {}, []
     for key, table in (("length", LENGTH_UNITS), ("photo_length", LENGTH_UNITS), ("angle", ANGLE_UNITS)):
         value = raw.get(key)
@@ -59,9 +59,9 @@ def _units(errors, data):
             errors.add("units", f"missing field {key!r} (one of {', '.join(table)})")
         elif not isinstance(value, str):
             errors.add("units", f"field {key!r} must be a unit name (a string, one of {', '.join(table)}), "
-                       f"got {_type_name(value)} {_short(value, 24)}")
+                       f"got {type_name(value)} {short(value, 24)}")
         elif value not in table:
-            errors.add("units", f"unknown {key.replace('_', ' ')} unit {_short(value)}; known: {', '.join(table)}")
+            errors.add("units", f"unknown {key.replace('_', ' ')} unit {short(value)}; known: {', '.join(table)}")
         if not isinstance(value, str) or value not in table:
             value = "m" if table is LENGTH_UNITS else "rad"
             unknown.append(key)
@@ -74,7 +74,7 @@ def validate_project(data, source="<project>"):
 
     Raises ProjectError listing every problem found.
     """
-    errors = _Errors(source)
+    errors = Errors(source)
     if not _check_header(errors, data, PROJECT_FORMAT, PROJECT_SECTIONS):
         errors.raise_if_any()
     units = _units(errors, data)
@@ -82,11 +82,11 @@ def validate_project(data, source="<project>"):
     points, point_ids, point_control = _points(errors, data, units)
     for pid, i in point_ids.items():
         if pid in photo_ids:
-            errors.add(f"points[{i}] (id {_quote(pid)})", f"duplicate id {_quote(pid)}: it is also the id of photos[{photo_ids[pid]}] "
+            errors.add(f"points[{i}] (id {quote(pid)})", f"duplicate id {quote(pid)}: it is also the id of photos[{photo_ids[pid]}] "
                        "(photo ids name camera stations, so they must differ from point ids)")
     options = _project_options(errors, data, units, set(photo_ids), set(point_ids))
     observations, links = _photo_coordinates(errors, data, units, photo_ids, point_ids, options)
-    control, origin = _control_items(errors, data, units, set(point_ids), set(photo_ids))
+    control, origin = control_items(errors, data, units, set(point_ids), set(photo_ids))
     full = {c.points[0] for c, _ in point_control if all(v is not None for v in c.value)}
     full |= {c.points[0] for c in control if c.kind == "control_point" and all(v is not None for v in c.value)}
     _coverage(errors, photo_ids, point_ids, links, full)
@@ -100,19 +100,19 @@ def validate_project(data, source="<project>"):
 
 def _photos(errors, data, units):
     photos, seen = [], {}
-    for i, raw in _object_list(errors, data, "photos"):
+    for i, raw in object_list(errors, data, "photos"):
         where = _label("photos", i, raw, "id")
-        _unknown_fields(errors, where, raw, PHOTO_FIELDS)
-        pid = _id_field(errors, where, raw)
-        f = _number_field(errors, where, raw, "focal_length", positive=True)
-        pp = _vector_field(errors, where, raw, "principal_point", 2)
+        unknown_fields(errors, where, raw, PHOTO_FIELDS)
+        pid = id_field(errors, where, raw)
+        f = number_field(errors, where, raw, "focal_length", positive=True)
+        pp = vector_field(errors, where, raw, "principal_point", 2)
         exterior = _exterior(errors, where, raw.get("exterior"), units)
         if pid is not None and pid in seen:
-            errors.add(where, f"duplicate id {_quote(pid)} (also photos[{seen[pid]}])")
+            errors.add(where, f"duplicate id {quote(pid)} (also photos[{seen[pid]}])")
             continue
         if pid is not None:
             seen[pid] = i
-        if pid is None or f is None or exterior is _BAD or (raw.get("principal_point") is not None and pp is None):
+        if pid is None or f is None or exterior is BAD or (raw.get("principal_point") is not None and pp is None):
             continue
         pp = (0.0, 0.0) if pp is None else tuple(c * units.photo_to_m for c in pp)
         photos.append(Photo(pid, f * units.photo_to_m, pp, exterior, index=i))
@@ -125,26 +125,26 @@ def _exterior(errors, where, raw, units):
     if raw is None:
         return None
     if not isinstance(raw, dict):
-        errors.add(where, f"field 'exterior' must be an object with omega, phi, kappa, X, Y, Z, got {_type_name(raw)}")
-        return _BAD
-    _unknown_fields(errors, where, raw, EXTERIOR_ANGLES + EXTERIOR_POSITION)
-    values = {k: _number_field(errors, f"{where} exterior", raw, k) for k in EXTERIOR_ANGLES + EXTERIOR_POSITION}
+        errors.add(where, f"field 'exterior' must be an object with omega, phi, kappa, X, Y, Z, got {type_name(raw)}")
+        return BAD
+    unknown_fields(errors, where, raw, EXTERIOR_ANGLES + EXTERIOR_POSITION)
+    values = {k: number_field(errors, f"{where} exterior", raw, k) for k in EXTERIOR_ANGLES + EXTERIOR_POSITION}
     if any(v is None for v in values.values()):
-        return _BAD
+        return BAD
     return {k: v * (units.to_rad if k in EXTERIOR_ANGLES else units.to_m) for k, v in values.items()}
 
 
 def _points(errors, data, units):
     points, control, seen = [], [], {}
-    for i, raw in _object_list(errors, data, "points"):
+    for i, raw in object_list(errors, data, "points"):
         where = _label("points", i, raw, "id")
-        _unknown_fields(errors, where, raw, POINT_FIELDS)
-        pid = _id_field(errors, where, raw)
-        approx = _vector_field(errors, where, raw, "approximate", 3)
+        unknown_fields(errors, where, raw, POINT_FIELDS)
+        pid = id_field(errors, where, raw)
+        approx = vector_field(errors, where, raw, "approximate", 3)
         if pid is None:
             continue
         if pid in seen:
-            errors.add(where, f"duplicate id {_quote(pid)} (also points[{seen[pid]}])")
+            errors.add(where, f"duplicate id {quote(pid)} (also points[{seen[pid]}])")
             continue
         seen[pid] = i
         if raw.get("control") is not None:
@@ -163,32 +163,32 @@ def _project_options(errors, data, units, photo_ids, point_ids):
     if raw is None:
         return options
     if not isinstance(raw, dict):
-        errors.add("options", f"must be an object, got {_type_name(raw)}")
+        errors.add("options", f"must be an object, got {type_name(raw)}")
         return options
-    _unknown_fields(errors, "options", raw, PROJECT_OPTIONS)
+    unknown_fields(errors, "options", raw, PROJECT_OPTIONS)
     if raw.get("datum") is not None:
         options["datum"] = _datum(errors, raw["datum"], photo_ids, point_ids)
     for key, (low, high), integer in (("max_iterations", MAX_ITERATIONS_RANGE, True),
                                       ("tolerance", TOLERANCE_RANGE, False)):
-        value = _number_field(errors, "options", raw, key, required=False, positive=True, integer=integer)
+        value = number_field(errors, "options", raw, key, required=False, positive=True, integer=integer)
         if value is not None and not low <= value <= high:
             errors.add("options", f"field {key!r} must lie between {low:g} and {high:g}, got {raw[key]}")
         elif value is not None:
             options[key] = int(value) if integer else value
     if raw.get("photo_coordinate_sigma") is not None:
-        options["photo_coordinate_sigma"] = _sigma_field(errors, "options", raw, "photo_coordinate_sigma", 2,
+        options["photo_coordinate_sigma"] = sigma_field(errors, "options", raw, "photo_coordinate_sigma", 2,
                                                          units.photo_to_m)
     return options
 
 
 def _known_id(errors, where, value, known, what="point"):
     """``value`` as the string of an id in ``known``, or None after recording what is wrong."""
-    problem = _id_problem(value)
+    problem = id_problem(value)
     if problem:
         errors.add(where, f"a {what} id {problem}")
         return None
     if str(value) not in known:
-        errors.add(where, f"unknown {what} id {_quote(str(value))}")
+        errors.add(where, f"unknown {what} id {quote(str(value))}")
         return None
     return str(value)
 
@@ -199,15 +199,15 @@ def _datum(errors, raw, photo_ids, point_ids):
     if raw == "inner":
         return DatumChoice()
     if isinstance(raw, str):
-        errors.add(where, f"unknown datum {_quote(raw)}; use \"inner\", {{\"inner\": [point ids]}} or {{\"hold\": [...]}}")
+        errors.add(where, f"unknown datum {quote(raw)}; use \"inner\", {{\"inner\": [point ids]}} or {{\"hold\": [...]}}")
         return DatumChoice()
     if not isinstance(raw, dict) or len(raw) != 1 or next(iter(raw)) not in ("inner", "hold"):
         errors.add(where, "must be \"inner\", {\"inner\": [point ids]} or {\"hold\": [...]}, got "
-                   f"{_short(raw, 60)}")
+                   f"{short(raw, 60)}")
         return DatumChoice()
     key, value = next(iter(raw.items()))
     if not isinstance(value, list) or not value:
-        errors.add(where, f"field {key!r} must be a non-empty list, got {_short(value, 60)}")
+        errors.add(where, f"field {key!r} must be a non-empty list, got {short(value, 60)}")
         return DatumChoice()
     if key == "inner":
         ids = [_known_id(errors, f"{where} (inner constraints)", p, point_ids) for p in value]
@@ -225,33 +225,33 @@ def _hold(errors, where, hold, photo_ids, point_ids):
     kinds = [k for k in ("point", "photo", "distance") if isinstance(hold, dict) and k in hold]
     if len(kinds) != 1:
         errors.add(where, "must be {\"point\": id, \"coordinates\": \"XYZ\"}, {\"photo\": id, \"parameters\": [...]} "
-                   f"or {{\"distance\": [id, id]}}, got {_short(hold, 60)}")
+                   f"or {{\"distance\": [id, id]}}, got {short(hold, 60)}")
         return None
     what = kinds[0]
     if what == "distance":
-        _unknown_fields(errors, where, hold, ("distance",))
+        unknown_fields(errors, where, hold, ("distance",))
         ids = hold["distance"]
         if not isinstance(ids, list) or len(ids) != 2:
-            errors.add(where, f"a held distance needs two ids, got {_short(ids, 60)}")
+            errors.add(where, f"a held distance needs two ids, got {short(ids, 60)}")
             return None
         ids = [_known_id(errors, where, p, point_ids | photo_ids, "point or photo") for p in ids]
         return None if None in ids else ("distance", tuple(ids), ())
     if what == "point":
-        _unknown_fields(errors, where, hold, ("point", "coordinates"))
+        unknown_fields(errors, where, hold, ("point", "coordinates"))
         pid, parts = _known_id(errors, where, hold["point"], point_ids), hold.get("coordinates", "XYZ")
         if pid is None:
             return None
         if not isinstance(parts, str) or not parts or any(c not in "XYZ" for c in parts) or len(set(parts)) != len(parts):
-            errors.add(where, f"coordinates must be letters of \"XYZ\", got {_short(parts)}")
+            errors.add(where, f"coordinates must be letters of \"XYZ\", got {short(parts)}")
             return None
         return ("point", (pid,), tuple(parts))
-    _unknown_fields(errors, where, hold, ("photo", "parameters"))
+    unknown_fields(errors, where, hold, ("photo", "parameters"))
     pid, parts = _known_id(errors, where, hold["photo"], photo_ids, "photo"), hold.get("parameters", list(PHOTO_HOLD_PARTS))
     if pid is None:
         return None
     if not isinstance(parts, list) or not parts or any(not isinstance(p, str) or p not in PHOTO_HOLD_PARTS
                                                        for p in parts):
-        errors.add(where, f"parameters must be among {', '.join(PHOTO_HOLD_PARTS)}, got {_short(parts, 60)}")
+        errors.add(where, f"parameters must be among {', '.join(PHOTO_HOLD_PARTS)}, got {short(parts, 60)}")
         return None
     return ("photo", (pid,), tuple(parts))
 
@@ -259,9 +259,9 @@ def _hold(errors, where, hold, photo_ids, point_ids):
 def _photo_coordinates(errors, data, units, photo_ids, point_ids, options):
     out, seen, links = [], {}, []
     default_sigma = options.get("photo_coordinate_sigma")
-    for i, raw in _object_list(errors, data, "photo_coordinates"):
+    for i, raw in object_list(errors, data, "photo_coordinates"):
         where = _label("photo_coordinates", i, raw, "photo", "point")
-        _unknown_fields(errors, where, raw, PHOTO_COORDINATE_FIELDS)
+        unknown_fields(errors, where, raw, PHOTO_COORDINATE_FIELDS)
         ok = True
         for key, known, what in (("photo", photo_ids, "photo"), ("point", point_ids, "point")):
             if key not in raw:
@@ -271,9 +271,9 @@ def _photo_coordinates(errors, data, units, photo_ids, point_ids, options):
                 ok = False
         if ok:
             links.append((str(raw["photo"]), str(raw["point"])))
-        x = _number_field(errors, where, raw, "x")
-        y = _number_field(errors, where, raw, "y")
-        sigma = _sigma_field(errors, where, raw, "sigma", 2, units.photo_to_m)
+        x = number_field(errors, where, raw, "x")
+        y = number_field(errors, where, raw, "y")
+        sigma = sigma_field(errors, where, raw, "sigma", 2, units.photo_to_m)
         if raw.get("sigma") is None:            # absent or null: the default of the options
             if default_sigma is None:
                 errors.add(where, "missing field 'sigma' (or set options.photo_coordinate_sigma)")
@@ -283,7 +283,7 @@ def _photo_coordinates(errors, data, units, photo_ids, point_ids, options):
             continue
         key = (str(raw["photo"]), str(raw["point"]))
         if key in seen:
-            errors.add(where, f"duplicate measurement: point {_quote(key[1])} on photo {_quote(key[0])} "
+            errors.add(where, f"duplicate measurement: point {quote(key[1])} on photo {quote(key[0])} "
                        f"is already photo_coordinates[{seen[key]}]")
             continue
         seen[key] = i
@@ -305,36 +305,36 @@ def _coverage(errors, photo_ids, point_ids, links, fully_controlled=()):
         photos_of[point].add(photo)
         points_on[photo].add(point)
     for pid, i in point_ids.items():
-        where = f"points[{i}] (id {_quote(pid, 40)})"
+        where = f"points[{i}] (id {quote(pid, 40)})"
         seen_on = sorted(photos_of[pid])
         if not seen_on:
             errors.add(where, "a point on no photo: it has no photo_coordinates")
         elif len(seen_on) == 1 and pid not in fully_controlled:
-            errors.add(where, f"observed on one photo only ({_quote(seen_on[0])}); an object point needs at least "
+            errors.add(where, f"observed on one photo only ({quote(seen_on[0])}); an object point needs at least "
                        "two (or all three control coordinates)")
     for pid, i in photo_ids.items():
         n = len(points_on[pid])
         if n < 3:
-            errors.add(f"photos[{i}] (id {_quote(pid, 40)})", f"has {n} photo coordinate{'s' if n != 1 else ''}; "
+            errors.add(f"photos[{i}] (id {quote(pid, 40)})", f"has {n} photo coordinate{'s' if n != 1 else ''}; "
                        "at least 3 points are needed to fix its exterior orientation")
 
 
 def validate_model(data, source="<model>"):
     """Validate the parsed JSON of a ``photolib-model`` -> :class:`ModelProject`."""
-    errors = _Errors(source)
+    errors = Errors(source)
     if not _check_header(errors, data, MODEL_FORMAT, MODEL_SECTIONS):
         errors.raise_if_any()
     units = _units(errors, data)
-    sigma = _number_field(errors, "sigma", data, "sigma", positive=True, sigma_factor=units.to_m)
+    sigma = number_field(errors, "sigma", data, "sigma", positive=True, sigma_factor=units.to_m)
     model_points, point_control, seen = [], [], {}
     for section, is_camera in (("model_points", False), ("camera_stations", True)):
-        for i, raw in _object_list(errors, data, section, required=not is_camera):
+        for i, raw in object_list(errors, data, section, required=not is_camera):
             where = _label(section, i, raw, "id")
-            _unknown_fields(errors, where, raw, CAMERA_STATION_FIELDS if is_camera else MODEL_POINT_FIELDS)
-            pid = _id_field(errors, where, raw)
-            xyz = [_number_field(errors, where, raw, k) for k in "xyz"]
+            unknown_fields(errors, where, raw, CAMERA_STATION_FIELDS if is_camera else MODEL_POINT_FIELDS)
+            pid = id_field(errors, where, raw)
+            xyz = [number_field(errors, where, raw, k) for k in "xyz"]
             if pid is not None and pid in seen:
-                errors.add(where, f"duplicate id {_quote(pid)} (also {seen[pid][0]})")
+                errors.add(where, f"duplicate id {quote(pid)} (also {seen[pid][0]})")
                 continue
             if pid is None:
                 continue
@@ -352,7 +352,7 @@ def validate_model(data, source="<model>"):
     options = _model_options(errors, data)
     object_ids = {p for p, (_, camera) in seen.items() if not camera}
     camera_ids = {p for p, (_, camera) in seen.items() if camera}
-    control, origin = _control_items(errors, data, units, object_ids, camera_ids)
+    control, origin = control_items(errors, data, units, object_ids, camera_ids)
     if not point_control and (data.get("control") is None or data.get("control") == []):
         errors.add("control", "no relative control (no 'control' items and no model point with 'control'): "
                    "there is nothing to orient the model with")
@@ -369,10 +369,10 @@ def _model_options(errors, data):
     if raw is None:
         return options
     if not isinstance(raw, dict):
-        errors.add("options", f"must be an object, got {_type_name(raw)}")
+        errors.add("options", f"must be an object, got {type_name(raw)}")
         return options
-    _unknown_fields(errors, "options", raw, MODEL_OPTIONS)
-    up = _vector_field(errors, "options", raw, "up", 3)
+    unknown_fields(errors, "options", raw, MODEL_OPTIONS)
+    up = vector_field(errors, "options", raw, "up", 3)
     if up is not None:
         if not any(up):
             errors.add("options", "field 'up' must not be the zero vector")

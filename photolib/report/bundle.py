@@ -25,7 +25,7 @@ def observation_unit(condition, component):
 EXTERIOR_NAMES = ("omega", "phi", "kappa", "X", "Y", "Z")
 
 
-def _count_kinds(items):
+def count_kinds(items):
     counts = {}
     for item in items:
         counts[item.kind] = counts.get(item.kind, 0) + 1
@@ -46,7 +46,7 @@ def bundle_report(project, result, largest=10, start=None):
         report.paragraph(project.title)
     report.paragraph(
         f"{len(project.photos)} photos, {len(project.points)} object points, "
-        f"{len(project.photo_coordinates)} photo coordinates; relative control: {_count_kinds(project.control)}. "
+        f"{len(project.photo_coordinates)} photo coordinates; relative control: {count_kinds(project.control)}. "
         f"Units: lengths in {u.length}, photo coordinates in {u.photo_length}, angles in {u.angle}.")
     _datum_section(report, result, project.options.get("datum"))
     if start is not None:
@@ -222,8 +222,8 @@ def _control_section(report, project, result, show):
         if item.name in observed:
             for o, i, c, component in observed[item.name]:
                 unit = observation_unit(o.condition, component)
-                rows.append([item.name, item.kind, points, _with_unit(show, unit, o.observed[i, c]),
-                             _with_unit(show, unit, o.residuals[i, c], 3), f"{o.redundancy_numbers[i, c]:.3f}",
+                rows.append([item.name, item.kind, points, with_unit(show, unit, o.observed[i, c]),
+                             with_unit(show, unit, o.residuals[i, c], 3), f"{o.redundancy_numbers[i, c]:.3f}",
                              f"{o.w[i, c]:+.2f}"])
         if item.name in result.misclosures:
             rows.append([item.name, item.kind, points, "constraint",
@@ -247,7 +247,7 @@ def _misclosure(show, metres):
     return f"{show.length(metres):.2e} {show.units.length}"
 
 
-def _with_unit(show, unit, value, digits=6):
+def with_unit(show, unit, value, digits=6):
     return f"{format_value(show.convert(unit, value), digits)} {show.name(unit)}".strip()
 
 
@@ -272,9 +272,9 @@ def _blunder_section(report, project, result, show, largest):
     for _, o, i, c in rows[:largest]:
         unit = observation_unit(o.condition, o.components[c])
         flag = "BLUNDER?" if abs(o.w[i, c]) > st.critical_w else ""
-        table.append([o.kind, o.labels[i], o.components[c], _with_unit(show, unit, o.residuals[i, c], 3),
-                      _with_unit(show, unit, o.sigma[i, c], 3), f"{o.redundancy_numbers[i, c]:.3f}",
-                      f"{o.w[i, c]:+.2f}", _with_unit(show, unit, o.mdb[i, c], 3), flag])
+        table.append([o.kind, o.labels[i], o.components[c], with_unit(show, unit, o.residuals[i, c], 3),
+                      with_unit(show, unit, o.sigma[i, c], 3), f"{o.redundancy_numbers[i, c]:.3f}",
+                      f"{o.w[i, c]:+.2f}", with_unit(show, unit, o.mdb[i, c], 3), flag])
     report.table(["observation", "label", "component", "residual", "sigma", "redundancy number", "w", "MDB", ""],
                  table, align=["l", "l", "l", "r", "r", "r", "r", "r", "l"])
     flagged = st.flagged()

@@ -3,7 +3,7 @@ import numpy as np
 
 from ..adjust.statistics import variance_test
 from ..generated.sequential import absolute_control
-from .bundle import _count_kinds, _with_unit
+from .bundle import count_kinds, with_unit
 from .document import Display, Report, format_value
 
 __all__ = ["orientation_report"]
@@ -51,7 +51,7 @@ def orientation_report(model, result, largest=10, critical=3.29):
     report.paragraph(
         f"{len(model.model_points) - n_cameras} model points and {n_cameras} camera stations, model-coordinate "
         f"standard deviation {format_value(show.length(model.sigma))} {u.length}; relative control: "
-        f"{_count_kinds(model.control)}. X = s R x + C, Eq. (1), R = R_kappa R_phi R_omega; lengths in "
+        f"{count_kinds(model.control)}. X = s R x + C, Eq. (1), R = R_kappa R_phi R_omega; lengths in "
         f"{u.length}, angles in {u.angle}.")
 
     report.heading("What the relative control determines")
@@ -93,7 +93,7 @@ def orientation_report(model, result, largest=10, critical=3.29):
     observed = [(k, v) for k, v in result.residuals.items() if k not in ids]
     report.heading("Relative control: residuals of the observed values")
     if observed:
-        report.table(["item", "residual"], [[k, _with_unit(show, _label_unit(model, k), float(np.ravel(v)[0]), 3)]
+        report.table(["item", "residual"], [[k, with_unit(show, _label_unit(model, k), float(np.ravel(v)[0]), 3)]
                                             for k, v in observed], align=["l", "r"])
     else:
         report.paragraph("No observed values (distances, angles, radii, coordinates): the control is made of "
@@ -110,7 +110,7 @@ def orientation_report(model, result, largest=10, critical=3.29):
     residual_rows.sort(key=lambda t: -t[0])
     flagged = [t for t in residual_rows if t[0] > critical]
     report.table(["point", "coordinate", "residual", "v / sigma", ""],
-                 [[pid, axis, _with_unit(show, "length", value, 3), f"{ratio:.2f}", "BLUNDER?" if ratio > critical else ""]
+                 [[pid, axis, with_unit(show, "length", value, 3), f"{ratio:.2f}", "BLUNDER?" if ratio > critical else ""]
                   for ratio, pid, axis, value in residual_rows[:largest]], align=["l", "l", "r", "r", "l"])
     report.paragraph(f"|v| / sigma never exceeds Baarda's |w| = |v| / sigma_v (sigma_v <= sigma), so a residual "
                      f"above {critical} is flagged by the w-test too. Flagged: "

@@ -66,11 +66,11 @@ from ..model.control import ControlError, ControlItem
 from ..model.rotation import rotation_opk
 from .closed_forms import model_coordinates, _wrap
 from .determinability import Determinability
-from .holding import (DEFAULTS, PARAMETERS, RULE, _Problem, _dependent_rows_note, _euler_null_space, _solve,
+from .holding import (DEFAULTS, PARAMETERS, RULE, Problem, dependent_rows_note, euler_null_space, _solve,
                       _undetermined)
 from .object_terms import build_conditions
-from .starts import (_check_vertical_plane_pairs, initial_orientation, _kappa_modulo_pi, _sides_against_axis,
-                     _translation_for, validate_items)
+from .starts import (check_vertical_plane_pairs, initial_orientation, kappa_modulo_pi, sides_against_axis,
+                     translation_for, validate_items)
 
 __all__ = ["OrientationResult", "absolute_orientation"]
 
@@ -185,28 +185,28 @@ def absolute_orientation(model, items, sigma=None, up=None, tolerance=1e-12):
     def object_xyz(ids):          # Eq. (1) at the initial values: start of the shape parameters
         return np.array([x7[0] * rotation_opk(*x7[1:4]) @ np.asarray(lookup[p], float) + x7[4:7] for p in ids])
     terms, shape_names, shape_values = build_conditions(items, obs, Chain.full(0), object_xyz)
-    problem = _Problem(terms, obs, list(PARAMETERS) + shape_names,
+    problem = Problem(terms, obs, list(PARAMETERS) + shape_names,
                        f"absolute orientation with {', '.join(repr(i.name) for i in items)}", items,
                        tolerance=tolerance)
     x0 = np.concatenate([x7, shape_values])
-    notes = [n for n in [_dependent_rows_note(problem, x0)] if n]
+    notes = [n for n in [dependent_rows_note(problem, x0)] if n]
     shapes_only = np.arange(len(x0)) >= 7     # first adjust the observations alone, at the initial values
     pre = problem.solve(x0, solve=shapes_only)
     x0 = pre.parameters
     adj, held, rank, statistical = _solve(problem, x0, pre.residuals, up, notes)
-    if _euler_null_space(problem, adj.parameters, adj.residuals, statistical=statistical)[0] != rank:
+    if euler_null_space(problem, adj.parameters, adj.residuals, statistical=statistical)[0] != rank:
         adj, held, rank, statistical = _solve(problem, x0, adj.residuals, up, notes, at=adj.parameters)
-    wrong = _sides_against_axis(items, lookup, adj.parameters)
+    wrong = sides_against_axis(items, lookup, adj.parameters)
     if wrong:                 # X2 - X1 = 0 holds for kappa and kappa + pi: take the root with the side along +axis
         flipped = adj.parameters.copy()
         flipped[3] = _wrap(flipped[3] + math.pi)
-        flipped[4:7] = _translation_for(items, lookup, flipped)
+        flipped[4:7] = translation_for(items, lookup, flipped)
         adj = problem.solve(flipped, solve=adj.solved)
-        if _sides_against_axis(items, lookup, adj.parameters):
+        if sides_against_axis(items, lookup, adj.parameters):
             raise ControlError(f"{', '.join(i.label for i in wrong)}: the sides cannot all point along +X/+Y "
                                "(conflicting directions)")
         notes.append("kappa turned by pi so that the directed side(s) point along +X/+Y")
-    if _kappa_modulo_pi(items):
+    if kappa_modulo_pi(items):
         notes.append("kappa is fixed only modulo pi: a plane parallel to XZ or YZ has no sense; of the two "
                      "solutions the one nearer kappa = 0 is reported (a directed side along X or Y, or two "
                      "control points known in plan, would decide)")
@@ -214,7 +214,7 @@ def absolute_orientation(model, items, sigma=None, up=None, tolerance=1e-12):
     if x[0] <= 0:
         raise AdjustmentError(f"{problem.context}: the adjustment ended at a negative scale (a reflection); "
                               "check the control for blunders")
-    _check_vertical_plane_pairs(items, lookup, x)
+    check_vertical_plane_pairs(items, lookup, x)
     if abs(abs(x[2]) - math.pi / 2) < 1e-3:
         R = rotation_opk(*x[1:4])
         notes.append("phi = +-90 degrees: omega and kappa are not separately defined there (only omega -+ kappa); "

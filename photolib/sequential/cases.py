@@ -48,7 +48,7 @@ import math
 import numpy as np
 
 from ..model import geometry
-from .closed_forms import _parallel_angles, _trace_angles, _wrap
+from .closed_forms import parallel_angles, trace_angles, _wrap
 from .lines_angles_shapes import (horizontal_angle_azimuth, horizontal_lines, inclined_line, known_angle,
                                   one_horizontal_line, shapes, vertical_lines)
 from .planes import (horizontal_planes, inclined_plane, one_vertical_plane, scale_from_distances,
@@ -117,13 +117,13 @@ def case_truth(result, model):
     first = np.array([obj[k] for k in items[0].points], float) if items else None
     if result.case == "one_vertical_plane":
         n_obj = geometry.fit_plane(first).normal
-        a, b = _trace_angles(R.T @ n_obj)
+        a, b = trace_angles(R.T @ n_obj)
         return _nearest(est, [{"alpha": a, "beta": b}, {"alpha": -a, "beta": _wrap(b + math.pi)}])
     if result.case.startswith("vertical_plane_parallel_"):
         axis = result.constants["axis"]
         first_name = "omega" if axis == "XZ" else "phi"
         row = R[1] if axis == "XZ" else R[0]
-        a, k = _parallel_angles(row, axis)
+        a, k = parallel_angles(row, axis)
         return _nearest(est, [{first_name: a, "kappa": k}, {first_name: _wrap(a + math.pi), "kappa": -k}])
     if result.case == "one_horizontal_line":
         d = R.T @ (first[1] - first[0])

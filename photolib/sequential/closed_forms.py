@@ -36,7 +36,7 @@ def _points(lookup, item, ids=None):
     return np.array([_point(lookup, pid, item) for pid in (item.points if ids is None else ids)])
 
 
-def _require(item, kinds, min_points=None):
+def require(item, kinds, min_points=None):
     if not isinstance(item, ControlItem):
         raise ControlError(f"expected a ControlItem, got {type(item).__name__}")
     if item.kind not in kinds:
@@ -116,7 +116,7 @@ def level_from_vertical(z_model, up=None):
     return math.atan2(-z[1], z[2]), math.asin(float(np.clip(z[0], -1.0, 1.0)))
 
 
-def _trace_angles(u):
+def trace_angles(u):
     """(alpha, beta) of Eq. (12) from the model normal u = (cos a sin b, -cos a cos b, sin a)."""
     u = u / np.linalg.norm(u)
     alpha, beta = math.asin(float(np.clip(u[2], -1, 1))), math.atan2(u[0], -u[1])
@@ -125,7 +125,7 @@ def _trace_angles(u):
     return alpha, beta
 
 
-def _parallel_angles(n, axis):
+def parallel_angles(n, axis):
     """(omega, kappa) for XZ or (phi, kappa) for YZ from the model normal n of the plane."""
     n = n / np.linalg.norm(n)
     if axis == "XZ":          # second row of R_kappa R_omega = (-sk, ck cw, ck sw), |omega| <= pi/2

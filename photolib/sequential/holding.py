@@ -6,7 +6,7 @@ import itertools
 import numpy as np
 
 from ..adjust.dense import (AdjustmentError, Observations, assemble, cofactor_of_conditions, gauss_helmert,
-                            independent_rows, _solve_normal, _weight_of_conditions)
+                            independent_rows, solve_normal, weight_of_conditions)
 from ..generated.sequential import absolute_control
 from ..model.rotation import rotation_opk
 from .closed_forms import _wrap
@@ -23,7 +23,7 @@ RULE = ("undetermined parameters held at s = 1, omega = phi = kappa = 0, C = 0 (
 
 
 @dataclass
-class _Problem:
+class Problem:
     """The conditions of one orientation: terms, observations, kept rows, names for messages."""
     terms: list
     obs: Observations
@@ -31,7 +31,7 @@ class _Problem:
     context: str
     items: list
     rows: np.ndarray = None
-    null_spaces: dict = field(default_factory=dict)     # memo of _euler_null_space
+    null_spaces: dict = field(default_factory=dict)     # memo of euler_null_space
     analyses: dict = field(default_factory=dict)        # memo of determinability
     assembled: dict = field(default_factory=dict)       # memo of assemble
     weights: dict = field(default_factory=dict)         # memo of weight
@@ -49,7 +49,7 @@ class _Problem:
         key = (x.tobytes(), v.tobytes(), None if self.rows is None else self.rows.tobytes())
         if key not in self.weights:
             F, A, B, items = self.assemble(x, v)
-            self.weights[key] = _weight_of_conditions(cofactor_of_conditions(A, self.obs.variances), items,
+            self.weights[key] = weight_of_conditions(cofactor_of_conditions(A, self.obs.variances), items,
                                                       self.context)
         return self.assemble(x, v)[:3] + (self.weights[key],)
 
@@ -80,7 +80,7 @@ class _Problem:
         return self.analyses[key]
 
 
-def _euler_null_space(problem, x, v, centred=False, statistical=True):
+def euler_null_space(problem, x, v, centred=False, statistical=True):
     """Rank, null space (7, k) in scaled units, and the unit scales of Eq. (1)'s parameters.
 
     The rank comes from the tangent analysis about the control's centroid
@@ -102,7 +102,7 @@ def _euler_null_space(problem, x, v, centred=False, statistical=True):
 
 
 def _measure_null_space(problem, x, v, centred, statistical):
-    """:func:`_euler_null_space` without the memo."""
+    """:func:`euler_null_space` without the memo."""
     rank = problem.determinability(x, v, statistical).rank
     F, A, B, _ = problem.assemble(x, v)
     obs = problem.obs
@@ -129,7 +129,7 @@ def _undetermined(problem, adj, held, statistical=True, seed=7):
     where kappa looks determined to first order for a plane parallel to XZ).
     """
     x = adj.parameters
-    rank, null, scale = _euler_null_space(problem, x, adj.residuals, statistical=statistical)
+    rank, null, scale = euler_null_space(problem, x, adj.residuals, statistical=statistical)
     free = np.sum(null ** 2, axis=1) > 1e-9 if rank < 7 else np.zeros(7, bool)
     if not held:
         return free
@@ -143,7 +143,7 @@ def _undetermined(problem, adj, held, statistical=True, seed=7):
     except AdjustmentError:
         return free
     other = second.parameters
-    _, null2, _ = _euler_null_space(problem, other, second.residuals, statistical=statistical)
+    _, null2, _ = euler_null_space(problem, other, second.residuals, statistical=statistical)
     diff = other[:7] - x[:7]
     diff[1:4] = [_wrap(d) for d in diff[1:4]]
     moved = np.abs(diff) > 1e-7 * (1.0 + np.abs(x[:7]))
@@ -174,7 +174,7 @@ def _gain_if_freed(problem, adj, k):
     x, v = adj.parameters, adj.residuals
     F, A, B, Mi = problem.weight(x, v)
     g = B.T @ (-Mi @ (F - A @ v))
-    dx, _, _ = _solve_normal(B.T @ Mi @ B, g, k, problem.names, problem.context)
+    dx, _, _ = solve_normal(B.T @ Mi @ B, g, k, problem.names, problem.context)
     return float(g @ dx)
 
 
@@ -235,7 +235,7 @@ def _solve(problem, x0, v, up, notes, at=None):
     at most 25); otherwise they are solved and said to be weakly determined.
     """
     at = x0 if at is None else at
-    rank, null, _ = _euler_null_space(problem, at, v, centred=True, statistical=False)
+    rank, null, _ = euler_null_space(problem, at, v, centred=True, statistical=False)
     reference, held = None, ()
     try:
         if rank == 7:
@@ -246,7 +246,7 @@ def _solve(problem, x0, v, up, notes, at=None):
     except AdjustmentError:
         reference = None
     if problem.obs.sigma is not None:
-        weak_rank, weak_null, _ = _euler_null_space(problem, at, v, centred=True, statistical=True)
+        weak_rank, weak_null, _ = euler_null_space(problem, at, v, centred=True, statistical=True)
         if weak_rank < rank:
             found = _solve_held(problem, x0, 7 - weak_rank, weak_null, up,
                                 reference_vpv=None if reference is None else reference.vpv)
@@ -268,7 +268,7 @@ def _solve(problem, x0, v, up, notes, at=None):
                               f"choice of held parameters fits the data ({exc})") from None
 
 
-def _dependent_rows_note(problem, x0):
+def dependent_rows_note(problem, x0):
     """Drop conditions that repeat others (e.g. a deck plane and a deck edge both give Z4 - Z1 = 0)."""
     F, A, B, items = problem.assemble(x0)
     keep = independent_rows(A, problem.obs.variances)

@@ -9,9 +9,9 @@ from ..adjust.dense import Chain, Observations, Term
 from ..model.control import ControlError, ControlItem
 from ..model.rotation import rotation_about_line, rotation_omega, rotation_opk, rotation_phi
 from .closed_forms import (_check_angle, circle_fit, level_from_vertical, line_fit, model_coordinates,
-                           plane_fit, _points, _require, sphere_fit, _wrap)
-from .result import (_adjust, _levelling_result, _names, _nothing, _pairwise_vertical, _pattern_blocks,
-                     _repeat_terms)
+                           plane_fit, _points, require, sphere_fit, _wrap)
+from .result import (_adjust, levelling_result, _names, _nothing, pairwise_vertical, pattern_blocks,
+                     repeat_terms)
 
 __all__ = ["vertical_lines", "one_horizontal_line", "horizontal_lines", "inclined_line", "known_angle",
     "horizontal_angle_azimuth", "shapes"]
@@ -29,13 +29,13 @@ def vertical_lines(model, items, up=None, sigma=None):
     lookup, sigma, cams = model_coordinates(model, sigma)
     fits = []
     for item in items:
-        _require(item, ("vertical_line",), 2)
+        require(item, ("vertical_line",), 2)
         fits.append(line_fit(_points(lookup, item), item, sigma))
     vertical = min(fits, key=lambda f: f[1])[0]
     obs = Observations(lookup, sigma, cams)
-    terms = [_repeat_terms("vertical_line_level", item, obs.points(item.points, item), [("x", 0), ("x", 1)])
+    terms = [repeat_terms("vertical_line_level", item, obs.points(item.points, item), [("x", 0), ("x", 1)])
              for item in items]
-    return _levelling_result("vertical_lines", "20-21", items, obs, terms, vertical, up,
+    return levelling_result("vertical_lines", "20-21", items, obs, terms, vertical, up,
                              "omega and phi: the model is levelled (kappa, s, C stay free)")
 
 
@@ -50,7 +50,7 @@ def one_horizontal_line(model, item, sigma=None):
     tau = +-90 degrees about the model y axis.  Only this one rotation is
     determined (as by one vertical plane, the one perpendicular to the line).
     """
-    _require(item, ("horizontal_line",), 2)
+    require(item, ("horizontal_line",), 2)
     lookup, sigma, cams = model_coordinates(model, sigma)
     P = _points(lookup, item)
     d = P[1] - P[0]
@@ -59,7 +59,7 @@ def one_horizontal_line(model, item, sigma=None):
     beta0 = math.atan2(d[1], d[0]) if math.hypot(d[0], d[1]) > 1e-12 * np.linalg.norm(d) else 0.0
     tau = math.atan2(d[2], d[0] * math.cos(beta0) + d[1] * math.sin(beta0))
     obs = Observations(lookup, sigma, cams)
-    term = _repeat_terms("horizontal_line_single_rotation", item, obs.points(item.points, item), [("x", 0)],
+    term = repeat_terms("horizontal_line_single_rotation", item, obs.points(item.points, item), [("x", 0)],
                          {"trace_azimuth": ("const", beta0)})
     axis = (-math.sin(beta0), math.cos(beta0), 0.0)
     result, _ = _adjust("one_horizontal_line", "22", [item], obs, [term], ["tau"], [tau],
@@ -84,15 +84,15 @@ def horizontal_lines(model, items, up=None, sigma=None):
     lookup, sigma, cams = model_coordinates(model, sigma)
     dirs, noise = [], []
     for item in items:
-        _require(item, ("horizontal_line",), 2)
+        require(item, ("horizontal_line",), 2)
         d, e = line_fit(_points(lookup, item), item, sigma)
         dirs.append(d)
         noise.append(e)
-    vertical = _pairwise_vertical(dirs, [i.name for i in items], noise, "the horizontal lines")
+    vertical = pairwise_vertical(dirs, [i.name for i in items], noise, "the horizontal lines")
     obs = Observations(lookup, sigma, cams)
-    terms = [_repeat_terms("horizontal_lines_level", item, obs.points(item.points, item), [("x", 0), ("x", 1)])
+    terms = [repeat_terms("horizontal_lines_level", item, obs.points(item.points, item), [("x", 0), ("x", 1)])
              for item in items]
-    return _levelling_result("horizontal_lines", "22", items, obs, terms, vertical, up,
+    return levelling_result("horizontal_lines", "22", items, obs, terms, vertical, up,
                              "omega and phi: the model is levelled (kappa, s, C stay free)")
 
 
@@ -102,11 +102,11 @@ def inclined_line(model, item, sigma=None):
     Its conditions, Eq. (44)-(46) (two independent rows per point i >= 3),
     only test the straightness of the model's line: redundancy 2 (n - 2).
     """
-    _require(item, ("line",), 3)
+    require(item, ("line",), 3)
 
     def terms(obs, lookup):
         line_fit(_points(lookup, item), item, obs.sigma)
-        return [Term("general_line", item, _pattern_blocks("general_line", obs.points(item.points, item)))]
+        return [Term("general_line", item, pattern_blocks("general_line", obs.points(item.points, item)))]
     return _nothing("inclined_line", "44-46", item, terms, sigma, model,
                     "nothing: an inclined line fixes none of the seven parameters")
 
@@ -117,7 +117,7 @@ def known_angle(model, item, sigma=None):
     The cosine law, Eq. (47), tests the model's angle against the known value
     (redundancy 1).
     """
-    _require(item, ("angle", "horizontal_angle", "vertical_angle"))
+    require(item, ("angle", "horizontal_angle", "vertical_angle"))
     if item.value is None:
         raise ControlError(f"{item.label}: a known angle needs its value")
 
@@ -144,7 +144,7 @@ def horizontal_angle_azimuth(model, item, axis=None, scale=None, apex_origin=Tru
     give the scale).  Six conditions, six unknowns: the unique case; the
     joint adjustment propagates the standard deviations.
     """
-    _require(item, ("horizontal_angle",))
+    require(item, ("horizontal_angle",))
     axis = (axis or item.axis or "").upper()
     if axis not in ("X", "Y"):
         raise ControlError(f"{item.label}: say which axis its side (apex -> point 2) runs along: 'X' or 'Y'")
@@ -165,7 +165,7 @@ def horizontal_angle_azimuth(model, item, axis=None, scale=None, apex_origin=Tru
     x0 = [omega, phi, kappa] + (list(C) if apex_origin else [])
     obs = Observations(lookup, sigma, cams)
     idx = obs.points(item.points, item)
-    terms = [_repeat_terms("horizontal_plane_level", item, idx, [("x", 0), ("x", 1)])]
+    terms = [repeat_terms("horizontal_plane_level", item, idx, [("x", 0), ("x", 1)])]
     leveled = Chain([("c", 1.0), ("x", 0), ("x", 1), ("c", 0.0), ("c", 0.0), ("c", 0.0), ("c", 0.0)])
     terms.append(Term(f"azimuth_side_along_{axis}", item, {
         "orientation": ("vector", [("x", 2)]), "leveled_1": ("points", idx[None, 0]),
@@ -213,7 +213,7 @@ def shapes(model, items, sigma=None):
     lookup, sigma, cams = model_coordinates(model, sigma)
     fits = {}
     for item in items:
-        _require(item, ("sphere", "circle"))
+        require(item, ("sphere", "circle"))
         P = _points(lookup, item)
         fits[item.name] = sphere_fit(P, item) if item.kind == "sphere" else circle_fit(P, item, sigma)[:2]
     ratios = [i.value / fits[i.name][1] for i in items if i.value is not None]
@@ -259,6 +259,6 @@ def _circle_terms(item, idx, circle, chain):
     """Eq. (53) for every point; for a circle also Eq. (54) for every point i >= 3."""
     terms = [Term("circle_point", item, {"point_j": ("points", idx), "circle": ("vector", circle)}, chain=chain)]
     if item.kind == "circle":
-        terms.append(Term("circle_plane", item, {**_pattern_blocks("circle_plane", idx),
+        terms.append(Term("circle_plane", item, {**pattern_blocks("circle_plane", idx),
                                                  "circle": ("vector", circle)}, chain=chain))
     return terms

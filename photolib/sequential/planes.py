@@ -7,10 +7,10 @@ import numpy as np
 from ..adjust.dense import Observations, Term, assemble
 from ..model.control import ControlError, ControlItem
 from ..model.rotation import rotation_about_line, rotation_kappa, rotation_omega, rotation_phi
-from .closed_forms import (level_from_vertical, model_coordinates, _parallel_angles, plane_fit, _points,
-                           _require, _trace_angles)
-from .result import (_adjust, _levelling_result, _names, _nothing, _pairwise_vertical, _pattern_blocks,
-                     _repeat_terms)
+from .closed_forms import (level_from_vertical, model_coordinates, parallel_angles, plane_fit, _points,
+                           require, trace_angles)
+from .result import (_adjust, levelling_result, _names, _nothing, pairwise_vertical, pattern_blocks,
+                     repeat_terms)
 
 __all__ = ["scale_from_distances", "one_vertical_plane", "vertical_plane_parallel", "vertical_planes",
     "horizontal_planes", "inclined_plane"]
@@ -33,7 +33,7 @@ def scale_from_distances(model, items, weighted=False, sigma=None):
     obs = Observations(lookup, sigma, cams)
     terms, ratios = [], []
     for item in items:
-        _require(item, ("distance",))
+        require(item, ("distance",))
         P = _points(lookup, item)
         d = float(np.linalg.norm(P[0] - P[1]))
         if d <= 1e-12 * max(np.abs(P).max(), 1.0):
@@ -83,18 +83,18 @@ def one_vertical_plane(model, item, sigma=None):
     Accepts a vertical_plane or a vertical_angle item (the paper: a known
     vertical angle is equivalent to a known vertical plane).
     """
-    _require(item, ("vertical_plane", "vertical_angle"), 3)
+    require(item, ("vertical_plane", "vertical_angle"), 3)
     lookup, sigma, cams = model_coordinates(model, sigma)
     P = _points(lookup, item)
     normal, _ = plane_fit(P, item, sigma)      # three points: the exact plane (unique case)
-    alpha, beta = _trace_angles(normal)
+    alpha, beta = trace_angles(normal)
     obs = Observations(lookup, sigma, cams)
     idx = obs.points(item.points, item)
-    term = _repeat_terms("vertical_plane_trace", item, idx, [("x", 0), ("x", 1)])
+    term = repeat_terms("vertical_plane_trace", item, idx, [("x", 0), ("x", 1)])
     result, _ = _adjust("one_vertical_plane", "5-12", [item], obs, [term], ["alpha", "beta"], [alpha, beta],
                         "one rotation: the plane made vertical by alpha about its trace; the model is NOT levelled",
                         {"alpha": alpha, "beta": beta}, _trace_rotation)
-    a, b = _trace_angles(np.array([math.cos(result.parameters["alpha"]) * math.sin(result.parameters["beta"]),
+    a, b = trace_angles(np.array([math.cos(result.parameters["alpha"]) * math.sin(result.parameters["beta"]),
                                    -math.cos(result.parameters["alpha"]) * math.cos(result.parameters["beta"]),
                                    math.sin(result.parameters["alpha"])]))
     result.parameters.update(alpha=a, beta=b)
@@ -116,18 +116,18 @@ def vertical_plane_parallel(model, item, axis=None, sigma=None):
     which is the second (first) row of R); more are adjusted.  The rotation
     about the plane's normal stays free.
     """
-    _require(item, ("vertical_plane",), 3)
+    require(item, ("vertical_plane",), 3)
     axis = (axis or item.axis or "").upper()
     if axis not in ("XZ", "YZ"):
         raise ControlError(f"{item.label}: say which plane it is parallel to: axis 'XZ' or 'YZ', got {axis!r}")
     lookup, sigma, cams = model_coordinates(model, sigma)
     P = _points(lookup, item)
     normal, _ = plane_fit(P, item, sigma)
-    a, kappa = _parallel_angles(normal, axis)
+    a, kappa = parallel_angles(normal, axis)
     first = "omega" if axis == "XZ" else "phi"
     obs = Observations(lookup, sigma, cams)
     idx = obs.points(item.points, item)
-    term = _repeat_terms(f"vertical_plane_parallel_{axis}", item, idx, [("x", 0), ("x", 1)])
+    term = repeat_terms(f"vertical_plane_parallel_{axis}", item, idx, [("x", 0), ("x", 1)])
 
     def rotation_of(p):
         first_rotation = rotation_omega(p["omega"]) if axis == "XZ" else rotation_phi(p["phi"])
@@ -138,7 +138,7 @@ def vertical_plane_parallel(model, item, axis=None, sigma=None):
                         f"the object {'Y' if axis == 'XZ' else 'X'} axis; the rotation about it stays free",
                         {first: a, "kappa": kappa}, rotation_of)
     row = result.rotation[1 if axis == "XZ" else 0]
-    result.parameters[first], result.parameters["kappa"] = _parallel_angles(row, axis)
+    result.parameters[first], result.parameters["kappa"] = parallel_angles(row, axis)
     result.rotation = rotation_of(result.parameters)
     result.constants["axis"] = axis
     return result
@@ -159,13 +159,13 @@ def vertical_planes(model, items, up=None, sigma=None):
     lookup, sigma, cams = model_coordinates(model, sigma)
     normals, noise = [], []
     for item in items:
-        _require(item, ("vertical_plane", "vertical_angle"), 3)
+        require(item, ("vertical_plane", "vertical_angle"), 3)
         n, e = plane_fit(_points(lookup, item), item, sigma)
         normals.append(n)
         noise.append(e)
-    vertical = _pairwise_vertical(normals, [i.name for i in items], noise, "the vertical planes")
+    vertical = pairwise_vertical(normals, [i.name for i in items], noise, "the vertical planes")
     obs = Observations(lookup, sigma, cams)
-    terms = [_repeat_terms("vertical_planes_level", item, obs.points(item.points, item), [("x", 0), ("x", 1)])
+    terms = [repeat_terms("vertical_planes_level", item, obs.points(item.points, item), [("x", 0), ("x", 1)])
              for item in items]
     omega0, phi0 = level_from_vertical(vertical, up)
     R0 = rotation_phi(phi0) @ rotation_omega(omega0)
@@ -174,7 +174,7 @@ def vertical_planes(model, items, up=None, sigma=None):
         if np.linalg.norm(P[1, :2] - P[0, :2]) <= 1e-6 * np.linalg.norm(P[1] - P[0]):
             raise ControlError(f"{item.label}: its points 1 and 2 lie on one vertical; Eq. (16) needs them "
                                "apart in plan (reorder the points)")
-    return _levelling_result("vertical_planes", "15-17", items, obs, terms, vertical, up,
+    return levelling_result("vertical_planes", "15-17", items, obs, terms, vertical, up,
                              "omega and phi: the model is levelled (kappa, s, C stay free)")
 
 
@@ -193,13 +193,13 @@ def horizontal_planes(model, items, up=None, sigma=None):
     lookup, sigma, cams = model_coordinates(model, sigma)
     fits = []
     for item in items:
-        _require(item, ("horizontal_plane", "horizontal_angle"), 3)
+        require(item, ("horizontal_plane", "horizontal_angle"), 3)
         fits.append(plane_fit(_points(lookup, item), item, sigma))
     vertical = min(fits, key=lambda f: f[1])[0]
     obs = Observations(lookup, sigma, cams)
-    terms = [_repeat_terms("horizontal_plane_level", item, obs.points(item.points, item), [("x", 0), ("x", 1)])
+    terms = [repeat_terms("horizontal_plane_level", item, obs.points(item.points, item), [("x", 0), ("x", 1)])
              for item in items]
-    return _levelling_result("horizontal_planes", "18-19", items, obs, terms, vertical, up,
+    return levelling_result("horizontal_planes", "18-19", items, obs, terms, vertical, up,
                              "omega and phi: the model is levelled (kappa, s, C stay free)")
 
 
@@ -211,10 +211,10 @@ def inclined_plane(model, item, sigma=None):
     point i >= 4 gives one, the redundancy is n - 3 and sigma0 says how flat
     the model's plane is.
     """
-    _require(item, ("plane",), 4)
+    require(item, ("plane",), 4)
 
     def terms(obs, lookup):
         plane_fit(_points(lookup, item), item, obs.sigma)
-        return [Term("general_plane", item, _pattern_blocks("general_plane", obs.points(item.points, item)))]
+        return [Term("general_plane", item, pattern_blocks("general_plane", obs.points(item.points, item)))]
     return _nothing("inclined_plane", "37", item, terms, sigma, model,
                     "nothing: an inclined plane fixes none of the seven parameters")

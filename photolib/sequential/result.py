@@ -107,7 +107,7 @@ def _adjust(case, equations, items, obs, terms, names, x0, determines, closed_fo
     return result, adj
 
 
-def _repeat_terms(name, item, idx, orientation, extra=None):
+def repeat_terms(name, item, idx, orientation, extra=None):
     """Term over the paper's instance pattern of ``name`` for an item's point indices (n, 3)."""
     inst = conditions.instances(name, len(idx))
     blocks = {b: ("points", idx[inst[:, k]]) for k, b in enumerate(conditions.point_blocks(name))}
@@ -116,7 +116,7 @@ def _repeat_terms(name, item, idx, orientation, extra=None):
     return Term(name, item, blocks)
 
 
-def _levelling_result(case, equations, items, obs, terms, vertical, up, determines, notes=()):
+def levelling_result(case, equations, items, obs, terms, vertical, up, determines, notes=()):
     omega, phi = level_from_vertical(vertical, up)
     result, _ = _adjust(case, equations, items, obs, terms, ["omega", "phi"], [omega, phi], determines,
                         {"omega": omega, "phi": phi},
@@ -126,7 +126,7 @@ def _levelling_result(case, equations, items, obs, terms, vertical, up, determin
     return result
 
 
-def _pairwise_vertical(directions, labels, noise, what):
+def pairwise_vertical(directions, labels, noise, what):
     """The vertical as the cross product of the most nearly perpendicular pair of horizontal directions."""
     best = None
     for i in range(len(directions)):
@@ -151,6 +151,6 @@ def _nothing(case, equations, item, make_terms, sigma, model, determines):
     return result
 
 
-def _pattern_blocks(name, idx):
+def pattern_blocks(name, idx):
     inst = conditions.instances(name, len(idx))
     return {b: ("points", idx[inst[:, k]]) for k, b in enumerate(conditions.point_blocks(name))}

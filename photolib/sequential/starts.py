@@ -134,7 +134,7 @@ def initial_orientation(lookup, items, up=None, sigma=None):
     return np.array([s, *opk_from_matrix(R), *C])
 
 
-def _kappa_modulo_pi(items):
+def kappa_modulo_pi(items):
     """True when only undirected azimuth control (planes parallel to XZ / YZ) fixes kappa."""
     planes = any(i.kind == "vertical_plane" and (i.axis or "").upper() in ("XZ", "YZ") for i in items)
     sides = any(i.kind == "horizontal_angle" and (i.axis or "").upper() in ("X", "Y") for i in items)
@@ -142,7 +142,7 @@ def _kappa_modulo_pi(items):
     return planes and not sides and plan < 2
 
 
-def _sides_against_axis(items, lookup, x):
+def sides_against_axis(items, lookup, x):
     """Horizontal angles whose side apex -> point 2 points along -axis at parameters x."""
     R = rotation_opk(*x[1:4])
     wrong = []
@@ -155,7 +155,7 @@ def _sides_against_axis(items, lookup, x):
     return wrong
 
 
-def _translation_for(items, lookup, x):
+def translation_for(items, lookup, x):
     """C from the control points' known coordinates at s, R of x (unchanged where none is known)."""
     R, C = rotation_opk(*x[1:4]), x[4:7].copy()
     for j in range(3):
@@ -166,7 +166,7 @@ def _translation_for(items, lookup, x):
     return C
 
 
-def _check_vertical_plane_pairs(items, lookup, x):
+def check_vertical_plane_pairs(items, lookup, x):
     """Eq. (33) needs a vertical plane's points 1 and 2 apart in plan at the solution."""
     R = rotation_opk(*x[1:4])
     for item in items:

@@ -56,8 +56,8 @@ from ..model.control import ControlError, ControlItem
 from . import datum as datum_module
 from .approach import angle_band, approach_start, needs_approach
 from .bundle_result import BundleResult
-from .bundle_terms import (CONSTRAINT_KINDS, PHOTO_COORDINATES, BundleError, _Label, _Record, _batch,
-                           _control_point_records, fit_circle, fit_sphere, _sigma, _vector)
+from .bundle_terms import (CONSTRAINT_KINDS, PHOTO_COORDINATES, BundleError, Label, Record, batch,
+                           control_point_records, fit_circle, fit_sphere, _sigma, vector)
 from .initial_values import initial_values
 
 __all__ = ["Bundle"]
@@ -95,7 +95,7 @@ class Bundle:
         if interior.shape != (3,) or not np.isfinite(interior).all() or interior[0] <= 0:
             raise BundleError(f"photo {photo_id!r}: focal length must be positive and the principal point "
                               f"two finite numbers, got {focal_length}, {principal_point}")
-        self.photos[photo_id] = {"interior": interior, "exterior": _vector(exterior, 6, f"photo {photo_id!r}"),
+        self.photos[photo_id] = {"interior": interior, "exterior": vector(exterior, 6, f"photo {photo_id!r}"),
                                  "sigma": _sigma(exterior_sigma, 6, f"photo {photo_id!r}")}
 
     def add_point(self, point_id, approximate=None, sigma=None):
@@ -104,21 +104,21 @@ class Bundle:
             raise BundleError(f"point {point_id!r} added twice")
         if sigma is not None and approximate is None:
             raise BundleError(f"point {point_id!r}: a standard deviation needs approximate coordinates")
-        self.points[point_id] = {"approximate": _vector(approximate, 3, f"point {point_id!r}"),
+        self.points[point_id] = {"approximate": vector(approximate, 3, f"point {point_id!r}"),
                                  "sigma": _sigma(sigma, 3, f"point {point_id!r}")}
 
     def set_exterior(self, photo_id, exterior, sigma=None):
         """Give (or replace) a photo's approximate exterior orientation, weighted if ``sigma``."""
         if photo_id not in self.photos:
             raise BundleError(f"unknown photo {photo_id!r}: add_photo first")
-        self.photos[photo_id]["exterior"] = _vector(exterior, 6, f"photo {photo_id!r}")
+        self.photos[photo_id]["exterior"] = vector(exterior, 6, f"photo {photo_id!r}")
         self.photos[photo_id]["sigma"] = _sigma(sigma, 6, f"photo {photo_id!r}")
 
     def set_point(self, point_id, approximate, sigma=None):
         """Give (or replace) a point's approximate coordinates, weighted if ``sigma``."""
         if point_id not in self.points:
             raise BundleError(f"unknown point {point_id!r}")
-        self.points[point_id] = {"approximate": _vector(approximate, 3, f"point {point_id!r}"),
+        self.points[point_id] = {"approximate": vector(approximate, 3, f"point {point_id!r}"),
                                  "sigma": _sigma(sigma, 3, f"point {point_id!r}")}
 
     def add_photo_coordinates(self, photo_id, point_id, xy, sigma):
@@ -214,11 +214,11 @@ class Bundle:
             records += self._control_records(item, resolve, shape_ids, shape_kinds, shapes, shape_refs)
         for pid, p in self.points.items():
             if p["sigma"] is not None:
-                records.append(_Record("point_coordinates", (("point", point_index[pid]),), p["approximate"],
+                records.append(Record("point_coordinates", (("point", point_index[pid]),), p["approximate"],
                                        p["sigma"], None, f"approximate {pid}", "approximate point"))
         for pid, p in self.photos.items():
             if p["sigma"] is not None:
-                records.append(_Record("observed_exterior", (("photo", photo_index[pid]),), p["exterior"],
+                records.append(Record("observed_exterior", (("photo", photo_index[pid]),), p["exterior"],
                                        p["sigma"], None, f"approximate {pid}", "approximate photo"))
         records += self._hold_records(holds, resolve, photo_index)
         self._check_constrained_points(records, j)
@@ -231,7 +231,7 @@ class Bundle:
         collinearity = adjust_terms.Term("collinearity", [adjust_terms.Unknown("photo", k), adjust_terms.Unknown("point", j),
                                                  adjust_terms.Observed(xy, sig), adjust_terms.Fixed(interiors[k])],
                                 labels, PHOTO_COORDINATES)
-        terms = [collinearity] + _batch(records)
+        terms = [collinearity] + batch(records)
         return params, terms, {"photo_index": k, "point_index": j, "shape_refs": shape_refs}
 
     def _check_coverage(self, k, j, photo_index, point_index):
@@ -265,7 +265,7 @@ class Bundle:
         out = []
 
         def add(name, refs, value=None, sigma=None, rows=None):
-            out.append(_Record(name, tuple(refs), value, sigma, rows, label, kind))
+            out.append(Record(name, tuple(refs), value, sigma, rows, label, kind))
 
         def pattern(name, extra=(), centre=None):
             order = self._reference_order(name, ids, centre)
@@ -315,7 +315,7 @@ class Bundle:
                 if item.value is not None:
                     add("circle_radius", [shape], item.value, item.sigma)
         elif kind == "control_point":
-            out += _control_point_records(item, ids[0])
+            out += control_point_records(item, ids[0])
         else:
             raise ControlError(f"{item.label}: kind {kind!r} is not used by the simultaneous system")
         return out
@@ -379,24 +379,24 @@ class Bundle:
         kind = datum_module.MinimalConstraints.KIND
         for hold in holds:
             if hold.what == "point":
-                ref = resolve(_Label(hold.label), hold.ids[0])
+                ref = resolve(Label(hold.label), hold.ids[0])
                 rows = tuple("XYZ".index(c) for c in hold.parts)
                 if ref[0] == "station":
                     ref = ("photo", ref[1])
-                    out.append(_Record("observed_exterior", (ref,), self._exterior_value(ref[1]), None,
+                    out.append(Record("observed_exterior", (ref,), self._exterior_value(ref[1]), None,
                                        tuple(3 + r for r in rows), hold.label, kind))
                 else:
-                    out.append(_Record("point_coordinates", (ref,), self._position(ref), None, rows, hold.label, kind))
+                    out.append(Record("point_coordinates", (ref,), self._position(ref), None, rows, hold.label, kind))
             elif hold.what == "photo":
                 if hold.ids[0] not in photo_index:
                     raise datum_module.DatumError(f"{hold.label}: {hold.ids[0]!r} is not a photo")
                 n = photo_index[hold.ids[0]]
                 rows = tuple(datum_module.PHOTO_PARTS.index(p) for p in hold.parts)
                 self._check_angle_hold(hold, rows, n)
-                out.append(_Record("observed_exterior", (("photo", n),), self._exterior_value(n), None, rows,
+                out.append(Record("observed_exterior", (("photo", n),), self._exterior_value(n), None, rows,
                                    hold.label, kind))
             elif hold.what == "distance":
-                refs = [resolve(_Label(hold.label), p) for p in hold.ids]
+                refs = [resolve(Label(hold.label), p) for p in hold.ids]
                 length = float(np.linalg.norm(np.subtract(self._position(refs[0]), self._position(refs[1]))))
                 if refs[0][0] == "station" and refs[1][0] == "station":
                     name = "camera_camera_distance"
@@ -405,7 +405,7 @@ class Bundle:
                 else:
                     name = "camera_point_distance"
                     refs.sort(key=lambda r: r[0] != "station")
-                out.append(_Record(name, tuple(refs), length, None, None, hold.label, kind))
+                out.append(Record(name, tuple(refs), length, None, None, hold.label, kind))
             else:
                 raise datum_module.DatumError(f"unknown minimal constraint {hold!r}")
         return out

@@ -1,7 +1,7 @@
 """From control items to the terms of the simultaneous system: records, batches, shape fits.
 
 Each control item of a :class:`photolib.simultaneous.bundle.Bundle` becomes condition
-instances (:class:`_Record`: the generated function, the unknowns it
+instances (:class:`Record`: the generated function, the unknowns it
 touches, its observed value and sigma or none for a constraint); records
 of the same condition and kind are batched into one
 :class:`photolib.adjust.terms.Term`.  The shapes' extra parameters start from the
@@ -87,7 +87,7 @@ def onto_shape(params, s, shape_refs):
 
 
 @dataclass
-class _Record:
+class Record:
     """One condition instance before batching: generated function, unknown refs, observation."""
     name: str
     refs: tuple                   # ("photo"|"station"|"point"|"shape", index) per unknown block
@@ -99,7 +99,7 @@ class _Record:
     components: tuple = None      # the observed components of the value (partial control points), None: all
 
 
-class _Label:
+class Label:
     def __init__(self, label):
         self.label = label
 
@@ -108,7 +108,7 @@ def _n_observed(term):
     return term.observed_size
 
 
-def _vector(value, size, label):
+def vector(value, size, label):
     if value is None:
         return None
     v = np.asarray(value, dtype=float).reshape(-1)
@@ -126,7 +126,7 @@ def _sigma(value, size, label):
     return s
 
 
-def _control_point_records(item, ref):
+def control_point_records(item, ref):
     value = [np.nan if v is None else float(v) for v in item.value]
     sigmas = item.sigma if isinstance(item.sigma, (tuple, list)) else (item.sigma,) * 3
     observed = tuple(c for c in range(3) if item.value[c] is not None and sigmas[c] is not None)
@@ -141,13 +141,13 @@ def _control_point_records(item, ref):
         sig = np.array([s if s is not None else 1.0 for s in sigmas], dtype=float)
         full_sigma = np.r_[np.ones(3), sig] if shift else sig
         known = tuple(shift + c for c in observed)          # F = X - l: row c is observation c
-        out.append(_Record(name, (ref,), full, full_sigma, known, item.name, item.kind, components=known))
+        out.append(Record(name, (ref,), full, full_sigma, known, item.name, item.kind, components=known))
     if exact:
-        out.append(_Record(name, (ref,), full, None, tuple(shift + c for c in exact), item.name, item.kind))
+        out.append(Record(name, (ref,), full, None, tuple(shift + c for c in exact), item.name, item.kind))
     return out
 
 
-def _batch(records):
+def batch(records):
     """Terms from records: one per (condition, kinds of unknowns, exact or observed, rows, components, kind).
 
     The control kind is part of the key: an angle of a horizontal_angle item

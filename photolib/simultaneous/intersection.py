@@ -3,22 +3,22 @@ Gauss-Newton."""
 import numpy as np
 
 from ..generated.collinearity import collinearity
-from .rays import OrientationError, _finite, _ray_directions, rotation_matrices, _sum_by
+from .rays import OrientationError, _finite, ray_directions, rotation_matrices, sum_by
 
 __all__ = ["intersection", "intersect_points"]
 
 
-def _linear_intersection(R, C, interiors, point_index, xy, n_points):
+def linear_intersection(R, C, interiors, point_index, xy, n_points):
     """Least-squares intersection of rays: sum (I - u u^T)(X - C) = 0.
 
     Returns the points (P, 3) and the intersection angle (P,) of each from the
     eigenvalues of the summed matrix, 2 arcsin sqrt(lambda_min / lambda_max)
     (exact for two rays; NaN points where the matrix is singular).
     """
-    u = _ray_directions(R, interiors, xy)
+    u = ray_directions(R, interiors, xy)
     A = np.eye(3) - u[:, :, None] * u[:, None, :]
     b = np.einsum("nij,nj->ni", A, C)
-    A_sum, b_sum = _sum_by(point_index, A, n_points), _sum_by(point_index, b, n_points)
+    A_sum, b_sum = sum_by(point_index, A, n_points), sum_by(point_index, b, n_points)
     eig = np.linalg.eigvalsh(A_sum)
     angle = 2.0 * np.sqrt(np.clip(eig[:, 0], 0.0, None) / np.maximum(eig[:, 2], 1e-300))
     angle = np.arcsin(np.clip(angle / 2.0, 0.0, 1.0)) * 2.0
@@ -84,7 +84,7 @@ def intersect_points(exteriors, interiors, photo_index, point_index, xy, n_point
         bad |= few
     R = rotation_matrices(exteriors)
     obs_R, obs_C, obs_int = R[photo_index], exteriors[photo_index, 3:6], interiors[photo_index]
-    X, angle = _linear_intersection(obs_R, obs_C, obs_int, point_index, xy, n_points)
+    X, angle = linear_intersection(obs_R, obs_C, obs_int, point_index, xy, n_points)
     parallel = (angle < min_angle) & ~bad
     if parallel.any():
         reasons[f"near-parallel rays (intersection angle below {min_angle:g} rad)"] = np.flatnonzero(parallel)
@@ -93,14 +93,14 @@ def intersect_points(exteriors, interiors, photo_index, point_index, xy, n_point
     g_point, g_xy, g_int, g_C = point_index[good], xy[good], obs_int[good], obs_C[good]
     g_ext = exteriors[photo_index[good]]
     X[bad] = 0.0
-    mean_station = _sum_by(g_point, g_C, n_points) / np.maximum(rays, 1)[:, None]
+    mean_station = sum_by(g_point, g_C, n_points) / np.maximum(rays, 1)[:, None]
     step_tol = tol * np.maximum(np.linalg.norm(X - mean_station, axis=1), 1.0)
     active = ~bad
     for _ in range(max_iterations):
         F, J = collinearity(g_ext, X[g_point], g_xy, g_int)
         B = J["object_point"]
-        N = _sum_by(g_point, np.einsum("nri,nrj->nij", B, B), n_points)
-        g = _sum_by(g_point, np.einsum("nri,nr->ni", B, F), n_points)
+        N = sum_by(g_point, np.einsum("nri,nrj->nij", B, B), n_points)
+        g = sum_by(g_point, np.einsum("nri,nr->ni", B, F), n_points)
         N[~active] = np.eye(3)
         g[~active] = 0.0
         dX = -np.linalg.solve(N, g[..., None])[..., 0]

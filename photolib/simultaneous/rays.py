@@ -76,13 +76,13 @@ def in_front_at(rotation, station, object_points):
     return (np.asarray(object_points, dtype=float) - station) @ np.asarray(rotation)[2] < 0.0
 
 
-def _normalized_rays(xy, interior):
+def normalized_rays(xy, interior):
     """(u, v) with camera coordinates W (u, v, 1) of the imaged point."""
     f, x0, y0 = interior
     return np.column_stack([-(xy[:, 0] - x0) / f, -(xy[:, 1] - y0) / f])
 
 
-def _hartley(points, label):
+def hartley(points, label):
     """Similarity T (d+1, d+1) moving points (n, d) to centroid 0, mean distance sqrt(d)."""
     d = points.shape[1]
     centroid = points.mean(axis=0)
@@ -96,16 +96,16 @@ def _hartley(points, label):
     return T
 
 
-def _homogeneous(points):
+def homogeneous(points):
     return np.column_stack([points, np.ones(len(points))])
 
 
-def _nearest_rotation(M):
+def nearest_rotation(M):
     U, _, Vt = np.linalg.svd(M)
     return U @ np.diag([1.0, 1.0, np.linalg.det(U @ Vt)]) @ Vt
 
 
-def _null_vector(A, label, what, tol=1e-10):
+def null_vector(A, label, what, tol=1e-10):
     """Unit null vector of A; OrientationError when the null space is not one-dimensional.
 
     Degenerate when the second smallest singular value is below tol times the
@@ -122,7 +122,7 @@ def _null_vector(A, label, what, tol=1e-10):
     return Vt[-1]
 
 
-def _sum_by(index, values, n):
+def sum_by(index, values, n):
     """Sum rows of values (N, ...) into n bins by index (N,) -> (n, ...)."""
     flat = values.reshape(len(values), int(np.prod(values.shape[1:])))
     out = np.empty((n, flat.shape[1]))
@@ -131,7 +131,7 @@ def _sum_by(index, values, n):
     return out.reshape((n,) + values.shape[1:])
 
 
-def _scaled_conditions(N):
+def scaled_conditions(N):
     """Condition numbers of symmetric matrices N (..., k, k) after Jacobi scaling
     (inf where not positive definite)."""
     d = np.sqrt(np.clip(np.einsum("...ii->...i", N), 0.0, None))
@@ -145,7 +145,7 @@ def _scaled_conditions(N):
 
 def _scaled_condition(N):
     """Condition number of one symmetric matrix N after Jacobi scaling."""
-    return float(_scaled_conditions(N))
+    return float(scaled_conditions(N))
 
 
 def _finite(array, label, ids=None):
@@ -157,7 +157,7 @@ def _finite(array, label, ids=None):
     return array
 
 
-def _check_interior(interior, label):
+def check_interior(interior, label):
     interior = np.asarray(interior, dtype=float)
     if interior.shape != (3,) or not np.isfinite(interior).all() or not interior[0] > 0:
         raise OrientationError(f"{label}: interior orientation (f, x0, y0) must be 3 finite numbers "
@@ -165,7 +165,7 @@ def _check_interior(interior, label):
     return interior
 
 
-def _ray_directions(R, interiors, xy):
+def ray_directions(R, interiors, xy):
     """Unit object-space directions (N, 3) of the rays: R^T (x - x0, y - y0, -f)."""
     d = np.column_stack([xy[:, 0] - interiors[:, 1], xy[:, 1] - interiors[:, 2], -interiors[:, 0]])
     u = np.einsum("nji,nj->ni", R, d)

@@ -7,9 +7,9 @@ import numpy as np
 from ..generated.collinearity import collinearity
 from ..model.rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
 from .attitude import collinearity_at, opk_jacobian
-from .intersection import _linear_intersection
-from .rays import (OrientationError, _check_interior, _finite, _hartley, _homogeneous, in_front, in_front_at,
-                   _normalized_rays, _null_vector, rotation_matrices, _scaled_condition, _scaled_conditions)
+from .intersection import linear_intersection
+from .rays import (OrientationError, check_interior, _finite, hartley, homogeneous, in_front, in_front_at,
+                   normalized_rays, null_vector, rotation_matrices, _scaled_condition, scaled_conditions)
 
 __all__ = ["RelativeOrientation", "relative_orientation"]
 
@@ -51,10 +51,10 @@ class RelativeOrientation:
 
 def _eight_point(ml, mr, label):
     """Essential matrix E with m_r^T E m_l = 0 from normalised rays (n >= 8), Hartley-normalised."""
-    Tl, Tr = _hartley(ml, label), _hartley(mr, label)
-    ql, qr = _homogeneous(ml) @ Tl.T, _homogeneous(mr) @ Tr.T
+    Tl, Tr = hartley(ml, label), hartley(mr, label)
+    ql, qr = homogeneous(ml) @ Tl.T, homogeneous(mr) @ Tr.T
     A = (qr[:, :, None] * ql[:, None, :]).reshape(len(ql), 9)
-    E = Tr.T @ _null_vector(A, label, "the essential matrix (eight-point algorithm: points coplanar "
+    E = Tr.T @ null_vector(A, label, "the essential matrix (eight-point algorithm: points coplanar "
                             "or collinear, or no base parallax)").reshape(3, 3) @ Tl
     U, _, Vt = np.linalg.svd(E)
     if np.linalg.det(U) < 0:
@@ -79,13 +79,13 @@ def _triangulate_pair(ext_right, xl, xr, interior_left, interior_right):
     photo = np.repeat([0, 1], n)
     point = np.tile(np.arange(n), 2)
     interiors = np.vstack([np.tile(interior_left, (n, 1)), np.tile(interior_right, (n, 1))])
-    X, _ = _linear_intersection(R[photo], exteriors[photo, 3:6], interiors, point, np.vstack([xl, xr]), n)
+    X, _ = linear_intersection(R[photo], exteriors[photo, 3:6], interiors, point, np.vstack([xl, xr]), n)
     return X
 
 
 def _relative_starts(xl, xr, interior_left, interior_right, label):
     """The four candidate starts (exterior_right, model points), most points in front first."""
-    U, Vt = _eight_point(_normalized_rays(xl, interior_left), _normalized_rays(xr, interior_right), label)
+    U, Vt = _eight_point(normalized_rays(xl, interior_left), normalized_rays(xr, interior_right), label)
     starts = []
     for R, b in _essential_candidates(U, Vt):
         ext = np.concatenate([opk_from_matrix(R), b])
@@ -142,8 +142,8 @@ def relative_orientation(coords_left, coords_right, interior_left, interior_righ
     behind a camera, non-convergence.
     """
     label = "relative orientation" + (f" of {pair[0]!r} and {pair[1]!r}" if pair else "")
-    interior_left = _check_interior(interior_left, f"{label}: left photo")
-    interior_right = _check_interior(interior_right, f"{label}: right photo")
+    interior_left = check_interior(interior_left, f"{label}: left photo")
+    interior_right = check_interior(interior_right, f"{label}: right photo")
     if sigma is not None and not (np.isfinite(sigma) and sigma > 0):
         raise OrientationError(f"{label}: sigma {sigma} must be positive and finite")
     ids = [i for i in coords_left if i in coords_right]
@@ -284,7 +284,7 @@ def _relative_gauss_newton(ext, X, xl, xr, interior_left, interior_right, ids, l
 
 def _check_relative_geometry(system, ids, label):
     """OrientationError when the final normal matrix is (nearly) singular."""
-    cond_j = _scaled_conditions(system["N_jj"])
+    cond_j = scaled_conditions(system["N_jj"])
     if np.any(cond_j > 1e14):
         raise OrientationError(f"{label}: degenerate geometry: no parallax (parallel rays) at points "
                                f"{[ids[i] for i in np.flatnonzero(cond_j > 1e14)[:5]]}")

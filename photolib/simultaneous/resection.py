@@ -4,24 +4,24 @@ import numpy as np
 
 from ..model.rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
 from .attitude import collinearity_at, opk_jacobian
-from .rays import (OrientationError, _check_interior, _finite, _hartley, _homogeneous, in_front_at,
-                   _nearest_rotation, _normalized_rays, _null_vector, _scaled_condition)
+from .rays import (OrientationError, check_interior, _finite, hartley, homogeneous, in_front_at,
+                   nearest_rotation, normalized_rays, null_vector, _scaled_condition)
 
 __all__ = ["resection"]
 
 
 def _dlt_start(X, m, label):
     """Exterior from the direct linear transformation m ~ P (X, 1) (>= 6 points, not coplanar)."""
-    T3, T2 = _hartley(X, label), _hartley(m, label)
-    Xh, mh = _homogeneous(X) @ T3.T, _homogeneous(m) @ T2.T
+    T3, T2 = hartley(X, label), hartley(m, label)
+    Xh, mh = homogeneous(X) @ T3.T, homogeneous(m) @ T2.T
     zero = np.zeros_like(Xh)
     A = np.vstack([np.hstack([Xh, zero, -mh[:, :1] * Xh]), np.hstack([zero, Xh, -mh[:, 1:2] * Xh])])
-    P = np.linalg.inv(T2) @ _null_vector(A, label, "the DLT (points coplanar?)").reshape(3, 4) @ T3
+    P = np.linalg.inv(T2) @ null_vector(A, label, "the DLT (points coplanar?)").reshape(3, 4) @ T3
     M = P[:, :3]
     scale = np.cbrt(np.linalg.det(M))
     if scale == 0:
         raise OrientationError(f"{label}: degenerate DLT (singular 3x3 part)")
-    R = _nearest_rotation(M / scale)
+    R = nearest_rotation(M / scale)
     centre = -np.linalg.solve(M, P[:, 3])
     return np.concatenate([opk_from_matrix(R), centre])
 
@@ -35,16 +35,16 @@ def _homography_start(X, m, label):
     e1, e2 = Vt[0], Vt[1]
     e3 = np.cross(e1, e2)
     plane = np.column_stack([(X - P0) @ e1, (X - P0) @ e2])
-    Tq, T2 = _hartley(plane, label), _hartley(m, label)
-    qh, mh = _homogeneous(plane) @ Tq.T, _homogeneous(m) @ T2.T
+    Tq, T2 = hartley(plane, label), hartley(m, label)
+    qh, mh = homogeneous(plane) @ Tq.T, homogeneous(m) @ T2.T
     zero = np.zeros_like(qh)
     A = np.vstack([np.hstack([qh, zero, -mh[:, :1] * qh]), np.hstack([zero, qh, -mh[:, 1:2] * qh])])
-    H = np.linalg.inv(T2) @ _null_vector(A, label, "the plane homography (points collinear?)").reshape(3, 3) @ Tq
+    H = np.linalg.inv(T2) @ null_vector(A, label, "the plane homography (points collinear?)").reshape(3, 3) @ Tq
     lam = 2.0 / (np.linalg.norm(H[:, 0]) + np.linalg.norm(H[:, 1]))
-    if np.median((_homogeneous(plane) @ H.T)[:, 2]) * lam > 0:       # camera coordinates need W < 0
+    if np.median((homogeneous(plane) @ H.T)[:, 2]) * lam > 0:       # camera coordinates need W < 0
         lam = -lam
     r1, r2 = lam * H[:, 0], lam * H[:, 1]
-    Rc = _nearest_rotation(np.column_stack([r1, r2, np.cross(r1, r2)]))
+    Rc = nearest_rotation(np.column_stack([r1, r2, np.cross(r1, r2)]))
     R = Rc @ np.vstack([e1, e2, e3])
     centre = P0 - R.T @ (lam * H[:, 2])
     return np.concatenate([opk_from_matrix(R), centre])
@@ -112,7 +112,7 @@ def resection(object_points, photo_coords, interior, initial=None, photo_id=None
     gimbal lock).
     """
     label = "resection" + (f" of photo {photo_id!r}" if photo_id is not None else "")
-    interior = _check_interior(interior, label)
+    interior = check_interior(interior, label)
     ids = [i for i in photo_coords if i in object_points]
     needed = 3 if initial is not None else 4
     if len(ids) < needed:
@@ -129,7 +129,7 @@ def resection(object_points, photo_coords, interior, initial=None, photo_id=None
         if not planar and len(ids) < 6:
             raise OrientationError(f"{label}: the DLT start needs at least 6 points that are not coplanar, "
                                    f"got {len(ids)}; give initial=")
-        m = _normalized_rays(xy, interior)
+        m = normalized_rays(xy, interior)
         start = _homography_start(X, m, label) if planar else _dlt_start(X, m, label)
     ext, F, A, R = _resection_gauss_newton(start, X, xy, interior, label, max_iterations, tol)
     behind = ~in_front_at(R, ext[3:], X)
