@@ -18,7 +18,7 @@ from photolib.project import convert
 from photolib.project import files
 from photolib.project import format as project_format
 from photolib.project import validate
-from photolib.adjust.terms import ConstraintConflictError
+from photolib.adjust.errors import ConstraintConflictError
 from photolib.model.rotation import rotation_opk
 
 EXAMPLE = files.load_json("examples/surface.json")

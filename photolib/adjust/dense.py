@@ -30,21 +30,13 @@ import numpy as np
 from .. import conditions
 from ..generated.sequential import absolute_control, absolute_control_increment
 from ..model.control import ControlError
+from .errors import AdjustmentError, NotDeterminedError
 from .increments import (LEVEL_FORMS, absolute_control_at_increment, at_increment, level_at_increment,
                          rotation_step)
 from .singularity import bordered_scale
 
-__all__ = ["AdjustmentError", "NotDeterminedError", "Observations", "Chain", "Term", "assemble",
-    "independent_rows", "cofactor_of_conditions", "condition_blocks", "block_eigh", "Adjustment",
-    "gauss_helmert"]
-
-
-class AdjustmentError(ControlError):
-    """A least-squares problem that cannot be solved as posed (names the control involved)."""
-
-
-class NotDeterminedError(AdjustmentError):
-    """The control does not determine the parameters asked for (singular normal equations)."""
+__all__ = ["Observations", "Chain", "Term", "assemble", "independent_rows", "cofactor_of_conditions",
+    "condition_blocks", "block_eigh", "Adjustment", "gauss_helmert"]
 
 
 def _point(lookup, pid, item):

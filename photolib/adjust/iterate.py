@@ -50,10 +50,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import ConvergenceError, DivergenceError
 from .layout import Layout
 from .reduction import DenseSolution, ReducedSolution
-from .terms import (ConvergenceError, DivergenceError, Linearization, Parameters, linearize, residual_update,
-                    weighted_square_sum, zero_residuals)
+from .terms import Linearization, Parameters, linearize, residual_update, weighted_square_sum, zero_residuals
 
 
 __all__ = ["iterate", "IterationResult"]

@@ -27,10 +27,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import ConstraintConflictError, SingularSystemError
 from .layout import Ref
 from .singularity import (CONDITION_LIMIT, bordered_scale, equilibrated_condition, global_conflict,
                           _scaled_condition, singular_group)
-from .terms import SIZES, ConstraintConflictError, SingularSystemError, Unknown, matvec as _mv
+from .terms import SIZES, Unknown, matvec as _mv
 
 __all__ = ["ReducedSolution", "DenseSolution", "solve_reduced", "solve_dense"]
 

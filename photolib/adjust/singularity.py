@@ -13,7 +13,8 @@ which, :func:`singular_group` and :func:`global_conflict` word it).
 """
 import numpy as np
 
-from .terms import ConstraintConflictError, SingularSystemError, matvec as _mv
+from .errors import ConstraintConflictError, SingularSystemError
+from .terms import matvec as _mv
 
 __all__ = ["CONDITION_LIMIT", "global_conflict"]
 

@@ -16,45 +16,13 @@ import numpy as np
 
 from .. import conditions
 from ..model.rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
+from .errors import (AdjustmentError, ConstraintConflictError, ConvergenceError, DivergenceError, InputError,
+                     SingularSystemError)
 
-__all__ = ["SIZES", "AdjustmentError", "InputError", "SingularSystemError", "ConstraintConflictError",
-    "ConvergenceError", "DivergenceError", "Unknown", "Observed", "Fixed", "Term", "Parameters",
-    "GlobalRows", "Linearization", "matvec", "evaluate_term", "linearize", "residual_update",
-    "weighted_square_sum", "zero_residuals"]
+__all__ = ["SIZES", "Unknown", "Observed", "Fixed", "Term", "Parameters", "GlobalRows", "Linearization",
+    "matvec", "evaluate_term", "linearize", "residual_update", "weighted_square_sum", "zero_residuals"]
 
 SIZES = {"photo": 6, "point": 3, "shape": 4}
-
-
-class AdjustmentError(ValueError):
-    """The adjustment cannot go on; the message names the item and what is wrong."""
-
-
-class InputError(AdjustmentError):
-    """Bad input: NaN, a non-positive standard deviation, an unobserved point, ..."""
-
-
-class SingularSystemError(AdjustmentError):
-    """A group of points or the reduced normal equations are singular."""
-
-
-class ConstraintConflictError(SingularSystemError):
-    """Constraints that are redundant or contradict each other (rank-deficient C)."""
-
-
-class ConvergenceError(AdjustmentError):
-    """No convergence within the iteration limit; ``history`` holds the iterations.
-
-    ``parameters``: the values after the last iteration (None when unknown).
-    """
-
-    def __init__(self, message, history=(), parameters=None):
-        super().__init__(message)
-        self.history = list(history)
-        self.parameters = parameters
-
-
-class DivergenceError(ConvergenceError):
-    """The corrections grew beyond any sensible size, or became NaN."""
 
 
 # ----------------------------------------------------------------------------

@@ -61,7 +61,8 @@ import math
 
 import numpy as np
 
-from ..adjust.dense import AdjustmentError, Chain, Observations
+from ..adjust.dense import Chain, Observations
+from ..adjust.errors import AdjustmentError
 from ..model.control import ControlError, ControlItem
 from ..model.rotation import rotation_opk
 from .closed_forms import model_coordinates, _wrap

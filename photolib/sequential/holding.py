@@ -5,8 +5,9 @@ import itertools
 
 import numpy as np
 
-from ..adjust.dense import (AdjustmentError, Observations, assemble, cofactor_of_conditions, gauss_helmert,
-                            independent_rows, solve_normal, weight_of_conditions)
+from ..adjust.dense import (Observations, assemble, cofactor_of_conditions, gauss_helmert, independent_rows,
+                            solve_normal, weight_of_conditions)
+from ..adjust.errors import AdjustmentError
 from ..generated.sequential import absolute_control
 from ..model.rotation import rotation_opk
 from .closed_forms import _wrap

@@ -2,7 +2,7 @@
 the network without its shapes before the full adjustment."""
 import numpy as np
 
-from ..adjust import iterate, layout as adjust_layout, terms as adjust_terms
+from ..adjust import errors, iterate, layout as adjust_layout, terms as adjust_terms
 from ..model.control import ControlError
 from . import datum as datum_module
 from .bundle_terms import fit_circle, fit_sphere, onto_shape
@@ -72,15 +72,15 @@ def approach_start(params, terms, info, dense=False, tolerance=APPROACH_TOLERANC
                                  tolerance=tolerance, dense=dense,
                                  describe_singular=datum_module.describe_singular)
         values, report["history"] = approached.parameters, approached.history
-    except adjust_terms.DivergenceError as error:
+    except errors.DivergenceError as error:
         report["error"] = str(error)
         return params, report
-    except adjust_terms.ConvergenceError as error:            # not there yet, but nearer: go on from the last values
+    except errors.ConvergenceError as error:            # not there yet, but nearer: go on from the last values
         values, report["history"] = error.parameters, error.history
         report["error"] = str(error)
         if values is None:
             return params, report
-    except adjust_terms.AdjustmentError as error:
+    except errors.AdjustmentError as error:
         report["error"] = str(error)
         return params, report
     report["iterations"] = len(report["history"])

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import conditions
-from ..adjust import terms as adj
+from ..adjust import errors, terms as adj
 from ..model import geometry
 from ..model.control import ControlError
 
@@ -24,7 +24,7 @@ CONSTRAINT_KINDS = ("vertical_plane", "horizontal_plane", "plane", "vertical_lin
 PHOTO_COORDINATES = "photo coordinates"
 
 
-class BundleError(adj.InputError):
+class BundleError(errors.InputError):
     """Bad bundle input; the message names the photo, point or item."""
 
 

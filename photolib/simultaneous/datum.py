@@ -41,7 +41,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..adjust.terms import AdjustmentError, GlobalRows, Unknown, evaluate_term
+from ..adjust.errors import AdjustmentError
+from ..adjust.terms import GlobalRows, Unknown, evaluate_term
 from ..generated import datum as _similarity
 
 __all__ = ["DatumError", "TRANSFORMATIONS", "DatumAnalysis", "datum_matrix", "analyse", "describe",

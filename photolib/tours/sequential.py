@@ -3,6 +3,7 @@ import math
 
 import numpy as np
 
+from ..adjust.errors import AdjustmentError
 from ..model.control import ControlError
 from ..sequential.absolute_orientation import absolute_orientation
 from ..sequential.cases import CASE_FUNCTIONS, case_truth, solve_case
@@ -48,7 +49,7 @@ def run(figures_dir):
         if case in CASE_FUNCTIONS:
             try:
                 result = solve_case(case, model)
-            except ControlError as exc:
+            except (ControlError, AdjustmentError) as exc:
                 print(f"  sequential case refuses, as it should: {exc}")
             else:
                 errors = _errors(result, model)

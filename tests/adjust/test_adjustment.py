@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from photolib.adjust import iterate
+from photolib.adjust import errors, iterate
 from photolib.adjust import terms
 from photolib.simultaneous.bundle import Bundle
 from photolib.model.control import ControlItem
@@ -97,7 +97,7 @@ def test_residuals_are_observed_minus_adjusted_projection():
 
 def test_convergence_error_after_the_iteration_limit():
     m, approx = small_network(seed=3)
-    with pytest.raises(terms.ConvergenceError, match="no convergence in 2 iterations") as info:
+    with pytest.raises(errors.ConvergenceError, match="no convergence in 2 iterations") as info:
         build(m, approx).adjust(max_iterations=2)
     assert len(info.value.history) == 2
 
@@ -106,7 +106,7 @@ def test_divergence_on_a_degenerate_start():
     m, approx = small_network(seed=4)
     q = m.point_ids[0]
     approx["points"][q] = approx["photos"]["P1"][3:].copy()          # the point at a camera station
-    with pytest.raises(terms.DivergenceError, match="not finite"):
+    with pytest.raises(errors.DivergenceError, match="not finite"):
         build(m, approx).adjust()
 
 
@@ -133,11 +133,11 @@ def _term(points_index, xy, photos_index, interiors):
 
 
 def test_term_checks_its_observations():
-    with pytest.raises(terms.InputError, match="standard deviation"):
+    with pytest.raises(errors.InputError, match="standard deviation"):
         terms.Term("collinearity", [terms.Unknown("photo", [0]), terms.Unknown("point", [0]),
                                   terms.Observed([[0.0, 0.0]], [[0.0, 1e-6]]), terms.Fixed([0.035, 0, 0])],
                  ["o0"], "photo coordinates")
-    with pytest.raises(terms.InputError, match="not finite"):
+    with pytest.raises(errors.InputError, match="not finite"):
         terms.Term("collinearity", [terms.Unknown("photo", [0]), terms.Unknown("point", [0]),
                                   terms.Observed([[np.nan, 0.0]], 1e-6), terms.Fixed([0.035, 0, 0])],
                  ["o0"], "photo coordinates")
@@ -162,7 +162,7 @@ def test_parallel_rays_are_a_named_singular_point():
                       list(m.photo_ids), "minimal constraint")
     scale = terms.Term("point_coordinates", [terms.Unknown("point", [0]), terms.Observed(m.points_array()[:1])],
                      ["p0"], "minimal constraint")
-    with pytest.raises(terms.SingularSystemError, match="'on the base' not determined"):
+    with pytest.raises(errors.SingularSystemError, match="'on the base' not determined"):
         iterate.iterate(P, [_term(j, xy, k, m.interiors()[k]), anchor, scale])
 
 
@@ -170,7 +170,7 @@ def test_duplicate_constraint_is_a_named_conflict():
     m, approx = small_network(seed=7)
     deck = next(c for c in m.control if c.name == "lander deck")
     twice = ControlItem("horizontal_line", deck.points[:2], name="deck edge level")
-    with pytest.raises(terms.ConstraintConflictError, match="deck edge level.*lander deck|lander deck.*deck edge"):
+    with pytest.raises(errors.ConstraintConflictError, match="deck edge level.*lander deck|lander deck.*deck edge"):
         build(m, approx, [twice]).adjust()
 
 
@@ -179,7 +179,7 @@ def test_contradicting_control_points_are_a_conflict():
     q = m.point_ids[3]
     one = ControlItem("control_point", (q,), value=tuple(m.object_points[q]), name="survey A")
     two = ControlItem("control_point", (q,), value=tuple(m.object_points[q] + 0.1), name="survey B")
-    with pytest.raises(terms.ConstraintConflictError, match="survey A"):
+    with pytest.raises(errors.ConstraintConflictError, match="survey A"):
         build(m, approx, [one, two]).adjust()
 
 
@@ -188,7 +188,7 @@ def test_vertical_angle_on_a_vertical_plane_is_redundant():
     m, approx = small_network(seed=9)
     rock = next(c for c in m.control if c.kind == "vertical_plane")
     angle = ControlItem("vertical_angle", rock.points[:3], name="angle on the face")
-    with pytest.raises(terms.ConstraintConflictError, match="'angle on the face', 'rock face'.*redundant"):
+    with pytest.raises(errors.ConstraintConflictError, match="'angle on the face', 'rock face'.*redundant"):
         build(m, approx, [angle]).adjust()
 
 

@@ -7,6 +7,7 @@ import pytest
 from photolib.sequential import cases
 from photolib.sequential import lines_angles_shapes
 from photolib.sequential import planes
+from photolib.adjust.errors import AdjustmentError
 from photolib.model.control import ControlError, ControlItem
 from photolib.simulation.stereo import case_scene, stereo_model
 
@@ -248,7 +249,7 @@ BAD = {
 @pytest.mark.parametrize("name", list(BAD))
 def test_bad_input_gives_a_clear_error(name):
     call, words = BAD[name]
-    with pytest.raises(ControlError) as err:
+    with pytest.raises((ControlError, AdjustmentError)) as err:   # bad control, or conditions that cannot be adjusted
         call()
     message = str(err.value)
     assert words in message
