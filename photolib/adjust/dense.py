@@ -13,13 +13,14 @@ with the weight (A Q A^T)^-1 of the conditions, all matrices dense:
 :class:`Chain`                 object coordinates X = s R x + C of model points, Eq. (1)
 :class:`Term`                  one generated condition over the instances of one control item
 :func:`assemble`               misclosures F, A = dF/dl and B = dF/dx of all terms
-:func:`independent_rows`       drop conditions that repeat earlier ones
 :func:`gauss_helmert`          the iterated adjustment, an :class:`Adjustment`
 =============================  =============================================================
 
-Errors name the control items involved: :class:`AdjustmentError` (no
-observational error, dependent conditions, no convergence) and
-:class:`NotDeterminedError` (singular normal equations), both ControlErrors.
+The solve (minimum norm over known free directions) and the test for
+conditions that repeat earlier ones are in photolib.adjust.linalg.  Errors
+(photolib.adjust.errors) name the control items involved:
+:class:`AdjustmentError` (no observational error, dependent conditions, no
+convergence) and :class:`NotDeterminedError` (singular normal equations).
 The simultaneous system (bundle) has its own sparse engine, photolib.adjust.iterate.
 """
 from dataclasses import dataclass
@@ -33,10 +34,10 @@ from ..model.control import ControlError
 from .errors import AdjustmentError, NotDeterminedError
 from .increments import (LEVEL_FORMS, absolute_control_at_increment, at_increment, level_at_increment,
                          rotation_step)
-from .singularity import bordered_scale
+from .linalg import bordered_scale, minimum_norm_solve
 
-__all__ = ["Observations", "Chain", "Term", "assemble", "independent_rows", "cofactor_of_conditions",
-    "condition_blocks", "block_eigh", "Adjustment", "gauss_helmert"]
+__all__ = ["Observations", "Chain", "Term", "assemble", "cofactor_of_conditions", "condition_blocks",
+    "block_eigh", "Adjustment", "gauss_helmert"]
 
 
 def _point(lookup, pid, item):
@@ -351,23 +352,6 @@ def _transform_all(terms, x, l, rotation=None):
     return out
 
 
-def independent_rows(A, variances, tol=1e-9):
-    """Bool mask keeping each condition unless it repeats a combination of the earlier ones.
-
-    Rows of A Q^(1/2) are tested in order (Gram-Schmidt, as the QR
-    decomposition of their transpose): a row whose part orthogonal to the
-    earlier rows is below ``tol`` of its length is dropped.
-    """
-    W = A * np.sqrt(variances)
-    if not len(W):
-        return np.zeros(0, bool)
-    norms = np.linalg.norm(W, axis=1)
-    if W.shape[0] > W.shape[1]:             # more rows than columns: pad so that R holds every row's rest
-        W = np.hstack([W, np.zeros((W.shape[0], W.shape[0] - W.shape[1]))])
-    rest = np.abs(np.diag(np.linalg.qr(W.T, mode="r")))
-    return (norms > 0) & (rest > tol * norms)
-
-
 def _euler_covariance(terms, x, l, q, rows, cols, names, context, fallback):
     """(N, Qxx, cond) of the estimates in omega, phi, kappa at the solution; ``fallback`` where singular."""
     F, A, B, items = assemble(terms, x, l, rows)
@@ -375,7 +359,7 @@ def _euler_covariance(terms, x, l, q, rows, cols, names, context, fallback):
     Bs = B[:, cols]
     N = Bs.T @ Mi @ Bs
     try:
-        _, Qxx, cond = solve_normal(N, np.zeros(len(cols)), 0, [names[c] for c in cols], context)
+        _, Qxx, cond = minimum_norm_solve(N, np.zeros(len(cols)), 0, [names[c] for c in cols], context)
     except NotDeterminedError:
         return fallback
     return N, Qxx, cond
@@ -480,33 +464,6 @@ def weight_of_conditions(M, items, context):
     return inverse * Ds[:, None] * Ds[None, :]
 
 
-def solve_normal(N, g, nullity, names, context):
-    """dx with N dx = g; minimum norm (scaled) over the known free directions when nullity > 0."""
-    u = N.shape[0]
-    if u == 0 or nullity >= u:          # nothing to estimate: every direction is free
-        return np.zeros(u), np.zeros((u, u)), 1.0
-    d = np.diag(N)
-    if nullity == 0:
-        # unit-free: a parameter the conditions do not feel has a zero column; the diagonals of parameters
-        # in different units (s, angles, lengths) cannot be compared with each other
-        dead = [names[k] for k in np.flatnonzero(~(d > 0))]
-        if dead:
-            raise NotDeterminedError(f"{context}: the control does not determine {', '.join(dead)}")
-        Ds = bordered_scale(N)        # Jacobi scaling (photolib.adjust.singularity): D N D has a unit diagonal
-    else:                              # round-off columns of the known free directions stay unscaled
-        Ds = 1.0 / np.sqrt(np.where(d > 1e-14 * max(d.max(), 1e-300), d, 1.0))
-    w, V = np.linalg.eigh(N * Ds[:, None] * Ds[None, :])
-    keep = slice(nullity, u)
-    cond = w[-1] / w[nullity] if w[nullity] > 0 else np.inf
-    if not np.isfinite(cond) or cond > 1e12:
-        weak = [names[k] for k in np.flatnonzero(np.abs(V[:, nullity]) > 0.3)]
-        raise NotDeterminedError(f"{context}: singular normal equations (condition number {cond:.1e}); "
-                                 f"the control does not determine {', '.join(weak) or 'all parameters'}")
-    Qs = (V[:, keep] / w[keep]) @ V[:, keep].T
-    Q = Qs * Ds[:, None] * Ds[None, :]
-    return Q @ g, Q, cond
-
-
 def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, context="adjustment",
                   max_iterations=60, tolerance=1e-12, rows=None, rotation=None, assemble_at=None):
     """Iterated Gauss-Helmert adjustment of the conditions F(x, l) = 0.
@@ -556,7 +513,7 @@ def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, co
         Mi = weight_of_conditions(cofactor_of_conditions(A, q), items, context)
         Bs = B[:, cols]
         N = Bs.T @ Mi @ Bs
-        dx, Qxx, cond = solve_normal(N, -Bs.T @ Mi @ w, nullity, [names[c] for c in cols], context)
+        dx, Qxx, cond = minimum_norm_solve(N, -Bs.T @ Mi @ w, nullity, [names[c] for c in cols], context)
         k = -Mi @ (Bs @ dx + w)
         v_new = q * (A.T @ k)
         x = rotation_step(x, cols, dx, local)

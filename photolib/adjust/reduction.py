@@ -29,8 +29,8 @@ import numpy as np
 
 from .errors import ConstraintConflictError, SingularSystemError
 from .layout import Ref
-from .singularity import (CONDITION_LIMIT, bordered_scale, equilibrated_condition, global_conflict,
-                          _scaled_condition, singular_group)
+from .linalg import bordered_scale, equilibrated_condition, scaled_condition, scaled_inverse
+from .singularity import CONDITION_LIMIT, global_conflict, singular_group
 from .terms import SIZES, Unknown, matvec as _mv
 
 __all__ = ["ReducedSolution", "DenseSolution", "solve_reduced", "solve_dense"]
@@ -170,12 +170,6 @@ def _add_constraint(sink, rows, col, C):
 # solving
 
 
-def _scaled_inverse(M, scale):
-    """Inverse of a stack of matrices through the equilibrated matrix D M D (D = diag(scale))."""
-    Me = M * scale[..., :, None] * scale[..., None, :]
-    return np.linalg.inv(Me) * scale[..., :, None] * scale[..., None, :]
-
-
 def _chunks(groups, d, w, budget=3_000_000):
     per = max(1, budget // max(1, (6 * w) ** 2 + d * d + d * 6 * w))
     for start in range(0, len(groups), per):
@@ -254,7 +248,7 @@ class ReducedSolution:
         scale = np.concatenate([np.where(y_scale > 0, y_scale, 1.0), k_scale])[keep]
         self.scale = scale
         self.global_rows = global_rows or []
-        self.condition = float(_scaled_condition(self.S, scale))
+        self.condition = float(scaled_condition(self.S, scale))
         if not np.isfinite(self.condition) or self.condition > CONDITION_LIMIT:
             message = describe_singular(self) if describe_singular else ""
             if isinstance(message, ConstraintConflictError):
@@ -298,7 +292,7 @@ class ReducedSolution:
         if bad.any():
             first = np.flatnonzero(bad)[0]
             raise singular_group(self.lin, int(part[first]), M[first], scale[first], cond[first])
-        Minv = _scaled_inverse(M, scale)
+        Minv = scaled_inverse(M, scale)
         K = self._K(part, d, w, B)
         bg = B["bg"][L.b_off[part][:, None] + np.arange(d)[None, :]]
         X = Minv @ K
@@ -341,7 +335,7 @@ class ReducedSolution:
         if self._Sinv is None:
             n = self.ny + self.nk
             inv = np.zeros((n, n))
-            inv[np.ix_(self.keep, self.keep)] = _scaled_inverse(self.S, self.scale)
+            inv[np.ix_(self.keep, self.keep)] = scaled_inverse(self.S, self.scale)
             self._Sinv = inv
         return self._Sinv
 
@@ -450,7 +444,7 @@ class DenseSolution:
 
     def cofactor(self, r, c):
         if self._inverse is None:
-            self._inverse = _scaled_inverse(self.matrix, self._scale)
+            self._inverse = scaled_inverse(self.matrix, self._scale)
         ra = self.L.full_address(r)[:, None, None] + np.arange(r.size)[None, :, None]
         ca = self.L.full_address(c)[:, None, None] + np.arange(c.size)[None, None, :]
         return self._inverse[ra, ca]

@@ -2,7 +2,7 @@
 
 Whether a block [N C^T; C 0] of the bordered system is singular must not
 depend on the length unit, on the size of the network or on a uniform
-change of the sigmas.  :func:`bordered_scale` gives the symmetric scaling D
+change of the sigmas.  :func:`~photolib.adjust.linalg.bordered_scale` gives the symmetric scaling D
 (Jacobi on N, constraint rows of unit norm) under which D M D is the same in
 all these cases; its condition number is tested against
 :data:`CONDITION_LIMIT`, and the solves use the same D.  A singular block is
@@ -19,49 +19,6 @@ from .terms import matvec as _mv
 __all__ = ["CONDITION_LIMIT", "global_conflict"]
 
 CONDITION_LIMIT = 1e12          # condition number of the unit-free D M D (bordered_scale) treated as singular
-
-
-def bordered_scale(M, from_rows=None):
-    """Unit-free symmetric scaling D of a stack of bordered matrices [N C^T; C 0] (see below).
-
-    * an unknown with N_ii > 0: Jacobi, D_i = 1 / sqrt(N_ii), so D N D has a unit diagonal;
-    * a row with a zero diagonal -- a constraint row (its multiplier) -- then to unit norm over
-      the scaled unknowns of the first kind (D_k);
-    * an unknown seen by no observation (zero diagonal, zero row of N), or one that only its
-      constraints determine (``from_rows``, a mask: the parameters of a shape, even with an
-      observed radius), by its largest coefficient in the scaled constraint rows.
-
-    A change of the length unit or of the network's size multiplies every unknown and every
-    condition by a power of the factor, M -> T M T with T diagonal; a uniform change of the
-    observation sigmas multiplies N by a constant.  D M D is the same in every case, so the
-    rank and conflict decisions made on it are unit-free.
-    """
-    diagonal = np.diagonal(M, axis1=-2, axis2=-1)
-    observed = diagonal > 0
-    if from_rows is not None:
-        observed = observed & ~from_rows
-    scale = np.where(observed, 1.0 / np.sqrt(np.where(observed, diagonal, 1.0)), 0.0)
-    row_norm = np.sqrt(np.sum((M * scale[..., None, :]) ** 2, axis=-1))
-    rows = ~observed & (row_norm > 0)
-    scale = np.where(rows, 1.0 / np.where(rows, row_norm, 1.0), scale)
-    largest = np.max(np.abs(M * scale[..., None, :]), axis=-1)
-    rest = scale == 0
-    return np.where(rest, 1.0 / np.where(rest & (largest > 0), largest, 1.0), scale)
-
-
-def equilibrated_condition(M, from_rows=None):
-    """(condition numbers, scale) of a stack of bordered matrices in the unit-free scaling of
-    :func:`bordered_scale`: the quantity tested against :data:`CONDITION_LIMIT`."""
-    scale = bordered_scale(M, from_rows)
-    return _scaled_condition(M, scale), scale
-
-
-def _scaled_condition(M, scale):
-    """Condition numbers (ratio of the extreme |eigenvalues|) of a stack of symmetric D M D."""
-    Me = M * scale[..., :, None] * scale[..., None, :]
-    lam = np.abs(np.linalg.eigvalsh(0.5 * (Me + np.swapaxes(Me, -1, -2))))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(lam.min(axis=-1) > 0, lam.max(axis=-1) / lam.min(axis=-1), np.inf)
 
 
 def _group_rows(lin, group):

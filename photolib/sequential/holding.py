@@ -5,9 +5,9 @@ import itertools
 
 import numpy as np
 
-from ..adjust.dense import (Observations, assemble, cofactor_of_conditions, gauss_helmert, independent_rows,
-                            solve_normal, weight_of_conditions)
+from ..adjust.dense import Observations, assemble, cofactor_of_conditions, gauss_helmert, weight_of_conditions
 from ..adjust.errors import AdjustmentError
+from ..adjust.linalg import independent_rows, minimum_norm_solve
 from ..generated.sequential import absolute_control
 from ..model.rotation import rotation_opk
 from .closed_forms import _wrap
@@ -175,7 +175,7 @@ def _gain_if_freed(problem, adj, k):
     x, v = adj.parameters, adj.residuals
     F, A, B, Mi = problem.weight(x, v)
     g = B.T @ (-Mi @ (F - A @ v))
-    dx, _, _ = solve_normal(B.T @ Mi @ B, g, k, problem.names, problem.context)
+    dx, _, _ = minimum_norm_solve(B.T @ Mi @ B, g, k, problem.names, problem.context)
     return float(g @ dx)
 
 

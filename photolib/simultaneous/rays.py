@@ -131,23 +131,6 @@ def sum_by(index, values, n):
     return out.reshape((n,) + values.shape[1:])
 
 
-def scaled_conditions(N):
-    """Condition numbers of symmetric matrices N (..., k, k) after Jacobi scaling
-    (inf where not positive definite)."""
-    d = np.sqrt(np.clip(np.einsum("...ii->...i", N), 0.0, None))
-    ok = np.all(d > 0, axis=-1)
-    safe = np.where(d > 0, d, 1.0)
-    eig = np.linalg.eigvalsh(N / (safe[..., :, None] * safe[..., None, :]))
-    with np.errstate(divide="ignore"):
-        cond = np.where(eig[..., 0] > 0, eig[..., -1] / np.where(eig[..., 0] > 0, eig[..., 0], 1.0), np.inf)
-    return np.where(ok, cond, np.inf)
-
-
-def _scaled_condition(N):
-    """Condition number of one symmetric matrix N after Jacobi scaling."""
-    return float(scaled_conditions(N))
-
-
 def _finite(array, label, ids=None):
     array = np.asarray(array, dtype=float)
     bad = ~np.isfinite(array.reshape(len(array), -1)).all(axis=1) if array.ndim else ~np.isfinite([array])

@@ -4,12 +4,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..adjust.linalg import jacobi_conditions
 from ..generated.collinearity import collinearity
 from ..model.rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
 from .attitude import collinearity_at, opk_jacobian
 from .intersection import linear_intersection
 from .rays import (OrientationError, check_interior, _finite, hartley, homogeneous, in_front, in_front_at,
-                   normalized_rays, null_vector, rotation_matrices, _scaled_condition, scaled_conditions)
+                   normalized_rays, null_vector, rotation_matrices)
 
 __all__ = ["RelativeOrientation", "relative_orientation"]
 
@@ -200,7 +201,7 @@ def relative_orientation(coords_left, coords_right, interior_left, interior_righ
         exterior_left=np.zeros(6), exterior_right=ext,
         model_points={i: X[k].copy() for k, i in enumerate(ids)},
         residuals=np.hstack([F_l, F_r]), sigma0=sigma0, point_ids=ids,
-        redundancy=redundancy, iterations=iterations, condition=_scaled_condition(S), covariance=covariance,
+        redundancy=redundancy, iterations=iterations, condition=float(jacobi_conditions(S)), covariance=covariance,
         rotation_right=R)
 
 
@@ -284,12 +285,12 @@ def _relative_gauss_newton(ext, X, xl, xr, interior_left, interior_right, ids, l
 
 def _check_relative_geometry(system, ids, label):
     """OrientationError when the final normal matrix is (nearly) singular."""
-    cond_j = scaled_conditions(system["N_jj"])
+    cond_j = jacobi_conditions(system["N_jj"])
     if np.any(cond_j > 1e14):
         raise OrientationError(f"{label}: degenerate geometry: no parallax (parallel rays) at points "
                                f"{[ids[i] for i in np.flatnonzero(cond_j > 1e14)[:5]]}")
     _, _, S = _relative_step(system)
-    cond = _scaled_condition(S)
+    cond = float(jacobi_conditions(S))
     if cond > 1e12:
         raise OrientationError(f"{label}: degenerate geometry: the reduced normal matrix of the five "
                                f"orientation parameters is singular (condition {cond:.3g})")

@@ -2,10 +2,11 @@
 on Eq. (26)."""
 import numpy as np
 
+from ..adjust.linalg import jacobi_conditions
 from ..model.rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
 from .attitude import collinearity_at, opk_jacobian
 from .rays import (OrientationError, check_interior, _finite, hartley, homogeneous, in_front_at,
-                   nearest_rotation, normalized_rays, null_vector, _scaled_condition)
+                   nearest_rotation, normalized_rays, null_vector)
 
 __all__ = ["resection"]
 
@@ -67,7 +68,7 @@ def _resection_gauss_newton(ext, X, xy, interior, label, max_iterations, tol):
         N = A.T @ A
         if not (np.isfinite(N).all() and np.isfinite(cost)):
             raise OrientationError(f"{label}: Gauss-Newton diverged at iteration {iteration}")
-        cond = _scaled_condition(N)
+        cond = float(jacobi_conditions(N))
         if cond > 1e12:
             raise OrientationError(f"{label}: degenerate geometry: the normal matrix of the six exterior "
                                    f"parameters is singular (condition {cond:.3g}; points collinear?)")
