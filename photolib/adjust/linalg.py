@@ -109,15 +109,35 @@ def minimum_norm_solve(N, g, nullity, names, context):
 def independent_rows(A, variances, tol=1e-9):
     """Bool mask keeping each condition unless it repeats a combination of the earlier ones.
 
-    Rows of A Q^(1/2) are tested in order (Gram-Schmidt, as the QR
-    decomposition of their transpose): a row whose part orthogonal to the
-    earlier rows is below ``tol`` of its length is dropped.
+    Rows of A Q^(1/2) are tested in order (Gram-Schmidt): a row whose part
+    orthogonal to the earlier kept rows is below ``tol`` of its length is
+    dropped.  One QR decomposition of their transpose decides when no row
+    is dependent; after a dependent row the diagonal of R no longer
+    measures the later rows' new parts (a later row's new direction can
+    land above the diagonal), so the rows are then tested one by one.
     """
     W = A * np.sqrt(variances)
     if not len(W):
         return np.zeros(0, bool)
     norms = np.linalg.norm(W, axis=1)
-    if W.shape[0] > W.shape[1]:             # more rows than columns: pad so that R holds every row's rest
-        W = np.hstack([W, np.zeros((W.shape[0], W.shape[0] - W.shape[1]))])
-    rest = np.abs(np.diag(np.linalg.qr(W.T, mode="r")))
-    return (norms > 0) & (rest > tol * norms)
+    if W.shape[0] <= W.shape[1]:
+        rest = np.abs(np.diag(np.linalg.qr(W.T, mode="r")))
+        if np.all((norms > 0) & (rest > tol * norms)):
+            return np.ones(len(W), bool)
+    return _independent_rows_in_order(W, norms, tol)
+
+
+def _independent_rows_in_order(W, norms, tol):
+    """The Gram-Schmidt test of :func:`independent_rows`, row by row against an orthonormal basis."""
+    keep = np.zeros(len(W), bool)
+    basis = np.zeros((0, W.shape[1]))
+    for i, row in enumerate(W):
+        if norms[i] == 0:
+            continue
+        rest = row - basis.T @ (basis @ row)
+        rest -= basis.T @ (basis @ rest)          # a second pass keeps the basis orthonormal
+        size = np.linalg.norm(rest)
+        if size > tol * norms[i]:
+            keep[i] = True
+            basis = np.vstack([basis, rest / size])
+    return keep

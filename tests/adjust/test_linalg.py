@@ -61,3 +61,16 @@ def test_the_minimum_norm_solve_over_a_known_free_direction():
 def test_independent_rows_drop_a_repeated_condition():
     A = np.array([[1.0, 0, 0], [0, 1, 0], [1, 1, 1], [2, 0, 0]])
     assert independent_rows(A, np.ones(3)).tolist() == [True, True, True, False]
+
+
+def test_independent_rows_keep_a_new_direction_after_a_repeated_one(rng):
+    """A dependent row before an independent one: the later row is kept (the QR diagonal alone drops it)."""
+    A = np.array([[1.0, 0, 0], [0, 1, 0], [2, 0, 0], [1, 1, 1]])
+    assert independent_rows(A, np.ones(3)).tolist() == [True, True, False, True]
+    # random: 4 independent rows in 6 unknowns, each followed by a combination of the earlier ones
+    base = rng.normal(size=(4, 6))
+    rows, expected = [], []
+    for k in range(4):
+        rows += [base[k], rng.normal(size=k + 1) @ base[:k + 1]]
+        expected += [True, False]
+    assert independent_rows(np.array(rows), np.ones(6)).tolist() == expected
