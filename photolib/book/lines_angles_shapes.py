@@ -16,16 +16,15 @@ import matplotlib.pyplot as plt
 from matplotlib.ticker import MaxNLocator
 import numpy as np
 
-from ..model.geometry import fit_line
+from ..model.geometry import PARAMETER_SYMBOLS, PARAMETERS, fit_line
 from ..model.rotation import rotation_kappa
 from ..plots.common import BookError, axes_or_new as _axes
 
-__all__ = ["PARAMETER_SYMBOLS", "STATUS_COLOURS", "fixed_subspace", "subspace_gap", "plot_lines_scene",
+__all__ = ["STATUS_COLOURS", "fixed_subspace", "subspace_gap", "plot_lines_scene",
     "plot_residuals", "plot_normalised_errors", "plot_fixed_rotations", "plot_single_rotation",
     "plot_azimuth_roots", "plot_apex_frame", "plot_error_bars_by_seed", "plot_redundancy_panels",
     "plot_status_grid", "plot_directions"]
 
-PARAMETER_SYMBOLS = ("s", "ω", "φ", "κ", "Cx", "Cy", "Cz")
 STATUS_COLOURS = {"determined": "#1f4e89", "conditional": "#9ecae1", "held": "#f4a259", "free": "#d9d9d9"}
 
 
@@ -418,7 +417,7 @@ def plot_redundancy_panels(curves, groups, formulas=None, axes=None):
     return axes
 
 
-def plot_status_grid(rows, ax=None, parameters=("s", "omega", "phi", "kappa", "Cx", "Cy", "Cz")):
+def plot_status_grid(rows, ax=None, parameters=PARAMETERS):
     """Control sets x the seven parameters, coloured by the general solver's status.
 
     ``rows``: list of (label, status dict name -> 'determined' | 'conditional'

@@ -27,9 +27,15 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["GeometryError", "PrincipalAxes", "Plane", "Line", "Sphere", "Circle", "Similarity",
+__all__ = ["PARAMETERS", "PARAMETER_SYMBOLS",
+    "GeometryError", "PrincipalAxes", "Plane", "Line", "Sphere", "Circle", "Similarity",
     "principal_axes", "fit_plane", "fit_line", "fit_sphere", "fit_circle", "circle_in_plane",
     "umeyama_rotation", "best_similarity"]
+
+#: The seven parameters of the similarity X = s R(omega, phi, kappa) x + C of Eq. (1), in this order everywhere.
+PARAMETERS = ("s", "omega", "phi", "kappa", "Cx", "Cy", "Cz")
+#: Their symbols for figure labels, in the same order.
+PARAMETER_SYMBOLS = ("s", "ω", "φ", "κ", "Cx", "Cy", "Cz")
 
 
 class GeometryError(ValueError):

@@ -6,12 +6,11 @@ photolib.sequential.determinability / photolib.sequential so notebooks can asser
 """
 import numpy as np
 
+from ..model.geometry import PARAMETER_SYMBOLS, PARAMETERS
 from ..sequential.cases import solve_case
-from ..sequential.determinability import PARAMETERS
 from ..simulation.stereo import case_scene
 from .common import axes_or_new as _axes
 
-SYMBOLS = ("s", "ω", "φ", "κ", "Cx", "Cy", "Cz")
 
 
 def determinability_heatmap(rows, ax=None):
@@ -31,7 +30,7 @@ def determinability_heatmap(rows, ax=None):
             ax.text(j, i, mark, ha="center", va="center", fontsize=9,
                     color="white" if F[i, j] > 0.6 else "black")
         ax.text(len(PARAMETERS) - 0.3, i, f"rank {r['rank']}", va="center", fontsize=8)
-    ax.set_xticks(range(len(PARAMETERS)), SYMBOLS)
+    ax.set_xticks(range(len(PARAMETERS)), PARAMETER_SYMBOLS)
     ax.set_yticks(range(len(rows)), [r["case"] for r in rows], fontsize=8)
     ax.xaxis.tick_top()
     ax.set_xlim(-0.5, len(PARAMETERS) + 0.6)

@@ -3,12 +3,12 @@ import numpy as np
 
 from ..adjust.statistics import variance_test
 from ..generated.sequential import absolute_control
+from ..model.geometry import PARAMETERS
 from .bundle import count_kinds, with_unit
 from .document import Display, Report, format_value
 
 __all__ = ["orientation_report"]
 
-SEVEN = ("s", "omega", "phi", "kappa", "Cx", "Cy", "Cz")
 PARAMETER_UNITS = {"s": "", "omega": "angle", "phi": "angle", "kappa": "angle",
                    "Cx": "length", "Cy": "length", "Cz": "length"}
 STATUS_WORDS = {"determined": "determined by the control", "conditional": "solved, given the held ones",
@@ -25,7 +25,7 @@ def transformed_points(model, result):
     """
     ids = [p.id for p in model.model_points]
     x = np.array([p.xyz for p in model.model_points]).reshape(-1, 3)
-    orientation = np.tile([result.parameters[p] for p in SEVEN], (len(x), 1))
+    orientation = np.tile([result.parameters[p] for p in PARAMETERS], (len(x), 1))
     F, J = absolute_control(orientation, x, np.zeros_like(x))
     Jo, Jm = J["orientation"], J["model_point"]
     cov = (np.einsum("nij,jk,nlk->nil", Jo, np.asarray(result.covariance), Jo)
@@ -57,7 +57,7 @@ def orientation_report(model, result, largest=10, critical=3.29):
     report.heading("What the relative control determines")
     det = result.determinability
     rows = []
-    for p in SEVEN:
+    for p in PARAMETERS:
         unit = PARAMETER_UNITS[p]
         value = show.convert(unit, result.parameters[p])
         std = result.std[p]
@@ -141,7 +141,7 @@ def orientation_result_dict(model, result):
     det = result.determinability
     r, s0 = int(result.redundancy), float(result.sigma0)
     parameters = {}
-    for p in SEVEN:
+    for p in PARAMETERS:
         unit = PARAMETER_UNITS[p]
         std = result.std[p]
         parameters[p] = {"value": show.convert(unit, result.parameters[p]),

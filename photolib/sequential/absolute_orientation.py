@@ -64,10 +64,11 @@ import numpy as np
 from ..adjust.dense import Chain, Observations
 from ..adjust.errors import AdjustmentError
 from ..model.control import ControlError, ControlItem
+from ..model.geometry import PARAMETERS
 from ..model.rotation import rotation_opk
 from .closed_forms import model_coordinates, _wrap
 from .determinability import Determinability
-from .holding import (DEFAULTS, PARAMETERS, RULE, Problem, dependent_rows_note, euler_null_space, _solve,
+from .holding import (DEFAULTS, RULE, Problem, dependent_rows_note, euler_null_space, _solve,
                       _undetermined)
 from .object_terms import build_conditions
 from .starts import (check_vertical_plane_pairs, initial_orientation, kappa_modulo_pi, sides_against_axis,

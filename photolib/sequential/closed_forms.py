@@ -6,12 +6,12 @@ import numpy as np
 
 from ..adjust.dense import _point
 from ..model import geometry
+from ..model.geometry import PARAMETERS
 from ..model.control import ControlError, ControlItem
 
-__all__ = ["PARAMETERS", "model_coordinates", "level_from_vertical", "plane_fit", "line_fit", "sphere_fit",
+__all__ = ["model_coordinates", "level_from_vertical", "plane_fit", "line_fit", "sphere_fit",
     "circle_fit"]
 
-PARAMETERS = ("s", "omega", "phi", "kappa", "Cx", "Cy", "Cz")
 UP = np.array([0.0, 0.0, 1.0])
 
 

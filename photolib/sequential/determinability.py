@@ -36,11 +36,11 @@ import numpy as np
 
 from ..adjust.dense import Chain, Observations, assemble, block_eigh, cofactor_of_conditions
 from ..model.control import ControlError, ControlItem
+from ..model.geometry import PARAMETERS
 from .object_terms import AXES, build_conditions
 
-__all__ = ["PARAMETERS", "Determinability", "analyse", "rank_analysis", "describe"]
+__all__ = ["Determinability", "analyse", "rank_analysis", "describe"]
 
-PARAMETERS = ("s", "omega", "phi", "kappa", "Cx", "Cy", "Cz")
 
 
 def _whitener(A, q):

@@ -9,13 +9,13 @@ from ..adjust.dense import Observations, assemble, cofactor_of_conditions, gauss
 from ..adjust.errors import AdjustmentError
 from ..adjust.linalg import independent_rows, minimum_norm_solve
 from ..generated.sequential import absolute_control
+from ..model.geometry import PARAMETERS
 from ..model.rotation import rotation_opk
 from .closed_forms import _wrap
 from .determinability import analyse, rank_analysis
 
-__all__ = ["PARAMETERS", "DEFAULTS", "PRIORITY"]
+__all__ = ["DEFAULTS", "PRIORITY"]
 
-PARAMETERS = ("s", "omega", "phi", "kappa", "Cx", "Cy", "Cz")
 DEFAULTS = {"s": 1.0, "omega": 0.0, "phi": 0.0, "kappa": 0.0, "Cx": 0.0, "Cy": 0.0, "Cz": 0.0}
 PRIORITY = ("s", "Cx", "Cy", "Cz", "kappa", "phi", "omega")
 MAX_STD = 0.1       # a direction known worse than this (rad, relative scale, control size) counts as free

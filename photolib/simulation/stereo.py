@@ -34,10 +34,9 @@ import numpy as np
 from ..model.control import EXACT_POINTS, MIN_POINTS, ControlItem
 from ..model.rotation import rotation_opk
 
-__all__ = ["Scene", "StereoModel", "surface_scene", "stereo_model", "case_scene", "CASES", "PARAMETERS",
+__all__ = ["Scene", "StereoModel", "surface_scene", "stereo_model", "case_scene", "CASES",
     "random_similarity"]
 
-PARAMETERS = ("s", "omega", "phi", "kappa", "Cx", "Cy", "Cz")
 DECK_HEIGHT = 1.2          # deck above the ground near the lander (m)
 BASE = 1.0                 # stereo base on the mast (m)
 

@@ -15,9 +15,9 @@ from dataclasses import replace
 import numpy as np
 
 from ..model.control import MIN_POINTS, ControlError
+from ..model.geometry import PARAMETERS
 from ..model.rotation import opk_from_matrix, rotation_opk
 from ..sequential.absolute_orientation import absolute_orientation
-from ..sequential.holding import PARAMETERS
 from . import intersection, relative, resection
 from .bundle_terms import BundleError, fit_circle, fit_sphere
 

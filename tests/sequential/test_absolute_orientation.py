@@ -11,10 +11,10 @@ from photolib.sequential import starts
 from photolib.sequential import cases
 from photolib.sequential import planes
 from photolib.model.control import ControlError, ControlItem
+from photolib.model.geometry import PARAMETERS as P7
 from photolib.model.rotation import rotation_opk
 from photolib.simulation.stereo import CASES, case_scene
 
-P7 = holding.PARAMETERS
 
 # case: (determined, held) in the sense of Eq. (1); the rest are 'conditional'
 EXPECTED = {

@@ -9,6 +9,7 @@ from photolib.sequential import determinability as dt
 from photolib.sequential import paper
 from photolib.cli import main
 from photolib.model.control import ControlItem
+from photolib.model.geometry import PARAMETERS
 from photolib.simulation.stereo import case_scene
 
 ROT = ("omega", "phi", "kappa")
@@ -39,12 +40,12 @@ EXPECTED = {
     "known_circle_with_radius": (1, ["s"]),
     "horizontal_plane_and_vertical_plane": (2, LEVEL),
     "horizontal_plane_and_plane_parallel_to_XZ": (3, ["omega", "phi", "kappa"]),
-    "base_and_angle_along_Y_apex_origin": (7, list(dt.PARAMETERS)),
+    "base_and_angle_along_Y_apex_origin": (7, list(PARAMETERS)),
     "one_full_control_point": (3, ["Cx", "Cy", "Cz"]),
     "two_full_control_points": (6, ["s", "Cx", "Cy", "Cz"]),
-    "three_full_control_points": (7, list(dt.PARAMETERS)),
+    "three_full_control_points": (7, list(PARAMETERS)),
     "three_heights_and_base": (4, ["s", "omega", "phi", "Cz"]),
-    "everything": (7, list(dt.PARAMETERS)),
+    "everything": (7, list(PARAMETERS)),
 }
 BRIEF_NAMES = ["one_known_distance", "one_vertical_plane", "vertical_plane_parallel_to_XZ",
                "two_nonparallel_vertical_planes", "two_parallel_vertical_planes", "one_horizontal_plane",
@@ -171,7 +172,7 @@ def test_cli_json_table(capsys):
     assert set(BRIEF_NAMES) <= set(by_case)
     for r in rows:
         assert {"case", "rank", "determined", "free", "singular_values"} <= set(r)
-        assert set(r["determined"]) <= set(dt.PARAMETERS) and all(isinstance(w, str) for w in r["free"])
+        assert set(r["determined"]) <= set(PARAMETERS) and all(isinstance(w, str) for w in r["free"])
     assert by_case["vertical_plane_parallel_to_XZ"]["determined"] == ["omega", "kappa"]
 
 

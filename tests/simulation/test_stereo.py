@@ -6,6 +6,7 @@ import pytest
 
 from photolib.simulation import stereo as simulate
 from photolib.model.control import MIN_POINTS, ControlItem
+from photolib.model.geometry import PARAMETERS
 from photolib.model.rotation import is_rotation
 
 
@@ -68,7 +69,7 @@ def test_known_values_are_true():
 def test_stereo_model_inverts_eq1_and_adds_the_stated_noise():
     m = simulate.stereo_model(5, noise_sigma=0.01)
     p = m.true_parameters
-    assert set(p) == set(simulate.PARAMETERS)
+    assert set(p) == set(PARAMETERS)
     assert 0.2 <= p["s"] <= 5 and abs(p["omega"]) <= 0.6 and abs(p["phi"]) <= 0.6 and abs(p["kappa"]) <= math.pi
     assert is_rotation(m.true_rotation)
     for pid, x in m.true_model_points.items():
