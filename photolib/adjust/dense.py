@@ -24,7 +24,6 @@ convergence) and :class:`NotDeterminedError` (singular normal equations).
 The simultaneous system (bundle) has its own sparse engine, photolib.adjust.iterate.
 """
 from dataclasses import dataclass
-import math
 
 import numpy as np
 
@@ -35,6 +34,7 @@ from .errors import AdjustmentError, NotDeterminedError
 from .increments import (LEVEL_FORMS, absolute_control_at_increment, at_increment, level_at_increment,
                          rotation_step)
 from .linalg import bordered_scale, minimum_norm_solve
+from .statistics import a_posteriori_sigma0
 
 __all__ = ["Observations", "Chain", "Term", "assemble", "cofactor_of_conditions", "condition_blocks",
     "block_eigh", "Adjustment", "gauss_helmert"]
@@ -535,6 +535,6 @@ def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, co
     cov[np.ix_(cols, cols)] = Qxx
     return Adjustment(parameters=x, covariance=cov, residuals=v,
                       misclosure=float(np.max(np.abs(F), initial=0.0)), redundancy=int(redundancy),
-                      vpv=vpv, sigma0=math.sqrt(vpv / redundancy) if redundancy > 0 else float("nan"),
+                      vpv=vpv, sigma0=a_posteriori_sigma0(vpv, redundancy),
                       iterations=iteration, normal_matrix=N, condition_number=float(cond),
                       solved=solve.copy(), conditions=m)

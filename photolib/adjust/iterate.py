@@ -53,6 +53,7 @@ import numpy as np
 from .errors import ConvergenceError, DivergenceError
 from .layout import Layout
 from .reduction import DenseSolution, ReducedSolution
+from .statistics import a_posteriori_sigma0, condition_counts
 from .terms import Linearization, Parameters, linearize, residual_update, weighted_square_sum, zero_residuals
 
 
@@ -183,19 +184,13 @@ def _check_divergence(iteration, size, history, max_step, divergence_limit, max_
 
 def _entry(iteration, max_correction, step, lin, residuals, global_rows):
     """The history entry of one iteration; sigma0 with the redundancy of this iteration's datum rows."""
-    redundancy = _redundancy(lin, global_rows)
+    n, u, c = condition_counts(lin, global_rows)
+    redundancy = n - u + c
     vtpv = weighted_square_sum(lin, residuals)
     return {"iteration": iteration, "max_correction": max_correction, "step": step, "vtpv": vtpv,
             "redundancy": int(redundancy),
-            "sigma0": float(np.sqrt(vtpv / redundancy)) if redundancy > 0 else float("nan"),
+            "sigma0": float(a_posteriori_sigma0(vtpv, redundancy)),
             "datum_rows": int(sum(g.n_rows for g in global_rows))}
-
-
-def _redundancy(lin, global_rows):
-    """n - u + c: observed condition rows minus unknowns plus constraint rows (datum rows included)."""
-    n = sum(lt.F.size for lt in lin.terms if lt.W is not None)
-    c = sum(lt.F.size for lt in lin.terms if lt.W is None) + sum(g.n_rows for g in global_rows)
-    return n - lin.parameters.n_unknowns + c
 
 
 def _network_size(params):

@@ -31,8 +31,24 @@ import numpy as np
 
 from .. import conditions
 
-__all__ = ["gamma_p", "chi2_cdf", "chi2_quantile", "normal_quantile", "VarianceTest", "variance_test",
+__all__ = ["condition_counts", "a_posteriori_sigma0", "gamma_p", "chi2_cdf", "chi2_quantile", "normal_quantile", "VarianceTest", "variance_test",
     "ObservationStatistics", "Statistics", "compute", "noncentrality"]
+
+
+# ----------------------------------------------------------------------------
+# redundancy and sigma0
+
+
+def condition_counts(lin, global_rows):
+    """(n, u, c): observed condition rows, unknowns, constraint rows (datum rows included); r = n - u + c."""
+    n = sum(lt.F.size for lt in lin.terms if lt.W is not None)
+    c = sum(lt.F.size for lt in lin.terms if lt.W is None) + sum(g.n_rows for g in global_rows)
+    return n, lin.parameters.n_unknowns, c
+
+
+def a_posteriori_sigma0(vtpv, redundancy):
+    """s0 = sqrt(v^T P v / r), nan when the redundancy r is not positive."""
+    return math.sqrt(vtpv / redundancy) if redundancy > 0 else float("nan")
 
 
 # ----------------------------------------------------------------------------
@@ -152,7 +168,7 @@ def variance_test(vtpv, redundancy, alpha=0.05):
     """VarianceTest of v^T P v with ``redundancy`` degrees of freedom."""
     if redundancy <= 0:
         return VarianceTest(float("nan"), int(redundancy), float(vtpv), float("nan"), float("nan"), alpha)
-    return VarianceTest(math.sqrt(vtpv / redundancy), int(redundancy), float(vtpv),
+    return VarianceTest(a_posteriori_sigma0(vtpv, redundancy), int(redundancy), float(vtpv),
                         chi2_quantile(alpha / 2.0, redundancy), chi2_quantile(1.0 - alpha / 2.0, redundancy),
                         alpha)
 
@@ -266,12 +282,10 @@ def compute(iteration, alpha=0.05, alpha0=0.001, beta0=0.80):
     """
     lin, solution, residuals = iteration.linearization, iteration.solution, iteration.residuals
     L = lin.layout
-    groups, vtpv, n_rows, c_rows = [], 0.0, 0, 0
+    groups, vtpv = [], 0.0
     for lt, v in zip(lin.terms, residuals):
         if lt.W is None:
-            c_rows += lt.F.size
             continue
-        n_rows += lt.F.size
         refs = [L.ref(u) for u in lt.term.unknowns]
         h = 0.0
         for ra, Ja in zip(refs, lt.J):
@@ -289,6 +303,6 @@ def compute(iteration, alpha=0.05, alpha0=0.001, beta0=0.80):
         vtpv += float(np.sum(v ** 2 / lt.Q))
         groups.append(ObservationStatistics(lt.term.kind or lt.term.name, lt.term.name, lt.term.labels,
                                             _components(lt.term), _observed_values(lt.term), sigma, v, r, w, mdb))
-    c_rows += sum(g.n_rows for g in iteration.global_rows)
-    redundancy = n_rows - lin.parameters.n_unknowns + c_rows
+    n_rows, n_unknowns, c_rows = condition_counts(lin, iteration.global_rows)
+    redundancy = n_rows - n_unknowns + c_rows
     return Statistics(redundancy, vtpv, variance_test(vtpv, redundancy, alpha), groups, alpha0, beta0)

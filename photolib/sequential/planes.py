@@ -5,6 +5,7 @@ import math
 import numpy as np
 
 from ..adjust.dense import Observations, Term, assemble
+from ..adjust.statistics import a_posteriori_sigma0
 from ..model.control import ControlError, ControlItem
 from ..model.rotation import rotation_about_line, rotation_kappa, rotation_omega, rotation_phi
 from .closed_forms import (level_from_vertical, model_coordinates, parallel_angles, plane_fit, _points,
@@ -54,8 +55,7 @@ def scale_from_distances(model, items, weighted=False, sigma=None):
         cov_ratios = (A * obs.variances) @ A.T
         resid = mean - np.array(ratios)
         n = len(items)
-        sigma0 = (float(math.sqrt(resid @ np.linalg.solve(cov_ratios, resid) / (n - 1)))
-                  if n > 1 else float("nan"))
+        sigma0 = float(a_posteriori_sigma0(resid @ np.linalg.solve(cov_ratios, resid), n - 1))
         factor = 1.0 if sigma is not None else sigma0
         result.parameters["s"] = mean
         result.std["s"] = float(math.sqrt(cov_ratios.sum()) / n * factor)

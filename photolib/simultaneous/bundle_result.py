@@ -46,14 +46,10 @@ class BundleResult:
         self.datum_initial = strategy.analyses[0] if strategy.analyses else None
         self.datum_rows = int(sum(g.n_rows for g in iteration.global_rows))
         self.surplus_constraints = getattr(strategy, "surplus", 0)
-        lin = iteration.linearization
-        self.n_observations = sum(lt.F.size for lt in lin.terms if lt.W is not None)
-        self.n_constraints = sum(lt.F.size for lt in lin.terms if lt.W is None) + self.datum_rows
-        self.n_unknowns = P.n_unknowns
-        self.redundancy = self.n_observations - self.n_unknowns + self.n_constraints
-        vtpv = adj.weighted_square_sum(lin, iteration.residuals)
-        self.vtpv = vtpv
-        self.sigma0 = math.sqrt(vtpv / self.redundancy) if self.redundancy > 0 else float("nan")
+        self.n_observations, self.n_unknowns, self.n_constraints = stats_module.condition_counts(
+            iteration.linearization, iteration.global_rows)
+        last = iteration.history[-1]              # v^T P v, r and s0 of the last iteration (photolib.adjust.iterate)
+        self.redundancy, self.vtpv, self.sigma0 = last["redundancy"], last["vtpv"], last["sigma0"]
         self._alphas = (alpha, alpha0, beta0)
         self._statistics = None
         self.misclosures = self._misclosures()

@@ -5,6 +5,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..adjust.linalg import jacobi_conditions
+from ..adjust.statistics import a_posteriori_sigma0
 from ..generated.collinearity import collinearity
 from ..model.rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
 from .attitude import collinearity_at, opk_jacobian
@@ -191,7 +192,7 @@ def relative_orientation(coords_left, coords_right, interior_left, interior_righ
     redundancy = len(ids) - 5
     weight = 1.0 if sigma is None else 1.0 / sigma ** 2
     vtpv = weight * (np.sum(F_l ** 2) + np.sum(F_r ** 2))
-    sigma0 = float(np.sqrt(vtpv / redundancy)) if redundancy > 0 else float("nan")
+    sigma0 = float(a_posteriori_sigma0(vtpv, redundancy))
     T = np.zeros((6, 5))                       # (dtheta, tangent 1, 2) -> exterior_right
     T[:3, :3] = opk_jacobian(R)[0, :3, :3]     # not finite for omega, kappa at gimbal lock
     T[3:, 3:] = _tangent_basis(ext[3:])

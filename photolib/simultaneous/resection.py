@@ -3,6 +3,7 @@ on Eq. (26)."""
 import numpy as np
 
 from ..adjust.linalg import jacobi_conditions
+from ..adjust.statistics import a_posteriori_sigma0
 from ..model.rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
 from .attitude import collinearity_at, opk_jacobian
 from .rays import (OrientationError, check_interior, _finite, hartley, homogeneous, in_front_at,
@@ -141,7 +142,7 @@ def resection(object_points, photo_coords, interior, initial=None, photo_id=None
         return ext
     redundancy = 2 * len(ids) - 6
     weight = 1.0 if sigma is None else 1.0 / sigma ** 2
-    sigma0 = float(np.sqrt(weight * np.sum(F ** 2) / redundancy)) if redundancy > 0 else float("nan")
+    sigma0 = float(a_posteriori_sigma0(weight * np.sum(F ** 2), redundancy))
     T = opk_jacobian(R)[0]                     # (dtheta, station) -> (omega, phi, kappa, station)
     with np.errstate(invalid="ignore"):
         covariance = sigma0 ** 2 * T @ np.linalg.inv(weight * A.T @ A) @ T.T
