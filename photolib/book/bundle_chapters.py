@@ -10,12 +10,11 @@ Every plot function draws on the axes given (or on new ones) and returns the
 axes; nothing here changes global matplotlib settings.  Figures are saved
 with :func:`photolib.plots.common.save_figure`.
 """
-from matplotlib.patches import Ellipse
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..model.geometry import best_similarity
-from ..plots.common import BookError, axes_or_new as _axes
+from ..model.geometry import best_similarity, confidence_radius, error_ellipses
+from ..plots.common import BookError, axes_or_new as _axes, draw_ellipses
 from ..simulation.mission import FOCAL_LENGTH, FRAME, PRINCIPAL_POINT, SIGMA_PHOTO, look_at
 from ..simultaneous.bundle import Bundle
 from ..simultaneous.rays import project, rotation_matrices
@@ -188,15 +187,10 @@ def plot_plan_ellipses(xy, covariances, exaggeration, ax=None, confidence=0.95, 
     C = np.asarray(covariances, dtype=float).reshape(-1, 2, 2)
     if len(C) != len(xy):
         raise BookError(f"plot_plan_ellipses: {len(xy)} points but {len(C)} covariances")
-    k = np.sqrt(-2.0 * np.log(1.0 - confidence))
-    lam, vec = np.linalg.eigh(C)
-    half = k * np.sqrt(np.maximum(lam, 0.0)) * exaggeration
-    held = np.sqrt(np.maximum(lam[:, 1], 0.0)) < zero_below
-    for p, h, v, zero in zip(xy, half, vec, held):
-        if zero:
-            continue
-        angle = np.degrees(np.arctan2(v[1, 1], v[0, 1]))
-        ax.add_patch(Ellipse(p, 2 * h[1], 2 * h[0], angle=angle, fill=False, color=colour, lw=0.9))
+    std, angles = error_ellipses(C)
+    held = std[:, 1] < zero_below
+    draw_ellipses(ax, xy[~held], confidence_radius(confidence) * std[~held], angles[~held], exaggeration,
+                  color=colour, lw=0.9)
     ax.scatter(xy[~held, 0], xy[~held, 1], s=marker_size, color="black", zorder=3)
     if held.any():
         ax.scatter(xy[held, 0], xy[held, 1], marker="s", s=90, facecolors="none", edgecolors="tab:red", lw=1.5,

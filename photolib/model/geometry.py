@@ -12,6 +12,7 @@ checks and comparisons with the truth:
 :func:`circle_in_plane`     the algebraic circle of plane coordinates (u, v)
 :func:`best_similarity`     X ~ s R x + t of Eq. (1) by least squares (Umeyama 1991)
 :func:`umeyama_rotation`    its rotation and scale numerator alone
+:func:`error_ellipses`      half axes and orientation of the error ellipses of 2 x 2 covariances
 ==========================  ===========================================================
 
 The functions take plain arrays (points as rows of an (n, 3) array) and know
@@ -30,7 +31,7 @@ import numpy as np
 __all__ = ["PARAMETERS", "PARAMETER_SYMBOLS",
     "GeometryError", "PrincipalAxes", "Plane", "Line", "Sphere", "Circle", "Similarity",
     "principal_axes", "fit_plane", "fit_line", "fit_sphere", "fit_circle", "circle_in_plane",
-    "umeyama_rotation", "best_similarity"]
+    "umeyama_rotation", "best_similarity", "confidence_radius", "error_ellipses"]
 
 #: The seven parameters of the similarity X = s R(omega, phi, kappa) x + C of Eq. (1), in this order everywhere.
 PARAMETERS = ("s", "omega", "phi", "kappa", "Cx", "Cy", "Cz")
@@ -233,3 +234,20 @@ def onto_circle(points, centre, radius, normal):
     P = np.asarray(points, dtype=float)
     in_plane = P - np.outer((P - centre) @ normal, normal)
     return onto_sphere(in_plane, centre, radius)
+
+
+def confidence_radius(confidence=0.95):
+    """k = sqrt(-2 ln(1 - confidence)): the 2-D chi-square radius of a ``confidence`` error ellipse."""
+    return np.sqrt(-2.0 * np.log(1.0 - confidence))
+
+
+def error_ellipses(covariances):
+    """(half axes (M, 2), angles (M,)) of the standard error ellipses of (M, 2, 2) covariances.
+
+    The half axes are the square roots of the eigenvalues (minor, major;
+    negative round-off clipped to 0); the angle (degrees) is that of the
+    major axis from the first coordinate axis.  Multiply the half axes by
+    :func:`confidence_radius` for a confidence region.
+    """
+    lam, vec = np.linalg.eigh(np.asarray(covariances, dtype=float).reshape(-1, 2, 2))
+    return np.sqrt(np.maximum(lam, 0.0)), np.degrees(np.arctan2(vec[:, 1, 1], vec[:, 0, 1]))

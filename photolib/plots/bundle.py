@@ -4,12 +4,12 @@ Every function draws on the axes given (or on new ones) and returns the
 axes; figures are saved with :func:`photolib.plots.common.save_figure`.
 """
 from matplotlib.colors import ListedColormap
-from matplotlib.patches import Ellipse
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..model.geometry import confidence_radius, error_ellipses
 from ..simultaneous.datum import TRANSFORMATIONS
-from .common import PLAIN_TEXT, axes_or_new as _axes
+from .common import PLAIN_TEXT, axes_or_new as _axes, draw_ellipses
 
 __all__ = ["plot_datum_table", "plot_redundancy_numbers", "plot_w_tests", "plot_plan", "KIND_COLOURS"]
 
@@ -141,18 +141,14 @@ def plot_plan(result, ax=None, exaggeration=None, truth=None, confidence=0.95):
     ids = list(result.points)
     X = np.array([result.points[q] for q in ids])
     C = result.point_covariances()[:, :2, :2]
-    k = np.sqrt(-2 * np.log(1 - confidence))                      # 2-D chi-square radius
-    lam, vec = np.linalg.eigh(C)
-    axes = k * np.sqrt(np.maximum(lam, 0))
+    std, angles = error_ellipses(C)
+    axes = confidence_radius(confidence) * std
     extent = np.ptp(X[:, :2], axis=0).max()
     if exaggeration is None:                       # the typical ellipse about 1.5 % of the extent
         target = 0.015 * extent / max(np.percentile(axes[:, 1], 75), 1e-300)
         decade = 10 ** np.floor(np.log10(target))
         exaggeration = decade * max(m for m in (1, 2, 5) if m * decade <= target)
-    for x, a, v in zip(X, axes, vec):
-        angle = np.degrees(np.arctan2(v[1, 1], v[0, 1]))
-        ax.add_patch(Ellipse(x[:2], 2 * exaggeration * a[1], 2 * exaggeration * a[0], angle=angle,
-                             fill=False, color="tab:blue", lw=0.8))
+    draw_ellipses(ax, X, axes, angles, exaggeration, color="tab:blue", lw=0.8)
     ax.scatter(X[:, 0], X[:, 1], s=3, color="black", label="object points", zorder=3)
     stations = np.array([e[3:] for e in result.photos.values()])
     ax.scatter(stations[:, 0], stations[:, 1], marker="^", s=60, color="tab:red", label="camera stations")

@@ -11,6 +11,7 @@ Figures are written by :func:`save_figure` at a fixed size and dpi.
 import os
 from pathlib import Path
 
+from matplotlib.patches import Ellipse
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -18,7 +19,7 @@ from ..model.rotation import rotation_about_line, rotation_kappa, rotation_omega
 
 __all__ = ["FIGURE_DPI", "FIGURE_SIZE", "AXIS_COLOURS", "FIGURES_DIR_VARIABLE", "PlottingError",
     "book_figures_dir", "save_figure", "draw_axes", "draw_angle_arc", "plot_rotation_axes", "draw_points",
-    "draw_circle", "draw_sphere", "plot_error_bars"]
+    "draw_circle", "draw_sphere", "draw_ellipses", "plot_error_bars"]
 
 FIGURE_DPI = 150
 FIGURE_SIZE = (8.0, 6.0)          # inches, the default size of a saved figure
@@ -279,3 +280,11 @@ def plot_error_bars(labels, series, tolerance=None, ax=None, floor=1e-18):
         ax.text(1.0, -0.06, f"errors below {floor:.0e} (exact zeros) drawn at {floor:.0e}",
                 transform=ax.transAxes, ha="right", va="top", fontsize=7)
     return ax
+
+
+def draw_ellipses(ax, centres, half_axes, angles, exaggeration=1.0, **style):
+    """Unfilled ellipses at ``centres`` (M, >= 2) with (minor, major) ``half_axes`` (M, 2) and major-axis
+    ``angles`` (degrees; photolib.model.geometry.error_ellipses), enlarged ``exaggeration`` times."""
+    for centre, half, angle in zip(centres, half_axes, angles):
+        ax.add_patch(Ellipse(centre[:2], 2 * exaggeration * half[1], 2 * exaggeration * half[0], angle=angle,
+                             fill=False, **style))

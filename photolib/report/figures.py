@@ -4,10 +4,10 @@ import io
 import math
 
 from matplotlib.figure import Figure
-from matplotlib.patches import Ellipse
 import numpy as np
 
-from ..plots.common import PLAIN_TEXT
+from ..model.geometry import error_ellipses
+from ..plots.common import PLAIN_TEXT, draw_ellipses
 from .bundle import real_components
 from .document import Display
 from .orientation import transformed_points
@@ -22,11 +22,8 @@ def _png(fig):
     return buffer.getvalue()
 
 
-def _error_ellipse(cov2, k=2.4477):
-    """Half axes and angle of the k-sigma ellipse (95 % for k = 2.4477) of a 2 x 2 covariance."""
-    w, V = np.linalg.eigh(cov2)
-    w = np.clip(w, 0.0, None)
-    return k * np.sqrt(w[1]), k * np.sqrt(w[0]), math.degrees(math.atan2(V[1, 1], V[0, 1]))
+#: the 2-D chi-square radius of the 95 % error ellipse, to four decimals
+K95 = 2.4477
 
 
 def bundle_figures(project, result):
@@ -39,14 +36,13 @@ def bundle_figures(project, result):
     X = np.array([show.length(v) for p in result.points.values() for v in p]).reshape(-1, 3)
     C = np.array([show.length(v) for e in result.photos.values() for v in e[3:]]).reshape(-1, 3)
     cov = result.point_covariances() / project.units.to_m ** 2
-    sizes = [max(_error_ellipse(c[:2, :2])[0], 1e-300) for c in cov]
+    std, angles = error_ellipses(cov[:, :2, :2])
+    half = K95 * std
+    sizes = [max(a, 1e-300) for a in half[:, 1]]
     extent = float(np.ptp(np.vstack([X[:, :2], C[:, :2]]), axis=0).max()) or 1.0
     exaggeration = 10 ** math.floor(math.log10(0.03 * extent / max(float(np.median(sizes)), 1e-300)))
     ax.scatter(X[:, 0], X[:, 1], s=4, color="0.3", label="object points")
-    for (x, y), c in zip(X[:, :2], cov):
-        a, b, angle = _error_ellipse(c[:2, :2])
-        ax.add_patch(Ellipse((x, y), 2 * a * exaggeration, 2 * b * exaggeration, angle=angle, fill=False,
-                             color="tab:red", linewidth=0.6))
+    draw_ellipses(ax, X, half, angles, exaggeration, color="tab:red", linewidth=0.6)
     ax.scatter(C[:, 0], C[:, 1], marker="^", s=40, color="tab:blue", label="camera stations")
     for pid, (x, y, _) in zip(result.photos, C):
         ax.annotate(pid, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8, **PLAIN_TEXT)
