@@ -13,6 +13,7 @@ import inspect
 import sys
 import time
 import traceback
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -180,6 +181,36 @@ def finish(source, plan_, report, contents, figures, args):
     return 0 if args.quiet else print_stdout(report.to_text())
 
 
+def run_file(args, source, reader, what, describe, solve, outputs_of):
+    """The run of ``adjust`` and ``orient``: plan the outputs, read, solve, report, write; the exit code.
+
+    ``describe(data)`` is the opening note; ``solve(data, stage)`` returns
+    (result, closing note) and keeps ``stage.text`` on the step it is at (named
+    when ``what`` fails); ``outputs_of(data, result)`` returns the report and
+    the thunks of the result dict and of the figures (photolib.report).
+    """
+    try:
+        outputs = plan(args, source)
+    except OutputError as exc:
+        return usage_error(exc)
+    data, code = read_input(reader, source, args.traceback)
+    if data is None:
+        return code
+    note(args.quiet, describe(data))
+    stage = SimpleNamespace(text="")
+    try:
+        result, done = solve(data, stage)
+    except Exception as exc:          # a valid file never crashes the program: report and exit 1
+        return fail(source, what, exc, args.traceback, stage.text)
+    note(args.quiet, done)
+    try:
+        report, result_dict, figures = outputs_of(data, result)
+        contents, figures = collect_outputs(outputs, report, result_dict, figures)
+    except Exception as exc:
+        return fail(source, "the report", exc, args.traceback, "writing the report and figures")
+    return finish(source, outputs, report, contents, figures, args)
+
+
 def needs_approximations(project):
     """True when a photo has no approximate exterior orientation or a point no approximate coordinates."""
     return any(p.exterior is None for p in project.photos) or any(q.approximate is None for q in project.points)
@@ -188,43 +219,38 @@ def needs_approximations(project):
 def run(args):
     from ..report.figures import bundle_figures
     source = args.project
-    try:
-        outputs = plan(args, source)
-    except OutputError as exc:
-        return usage_error(exc)
-    project, code = read_input(read_project, source, args.traceback)
-    if project is None:
-        return code
-    note(args.quiet, f"adjusting {source}: {len(project.photos)} photos, {len(project.points)} points, "
-                     f"{len(project.photo_coordinates)} photo coordinates, {len(project.control)} control items")
-    options = project.options
-    start = time.perf_counter()
-    start_report = None
-    stage = "setting up the bundle"
-    try:
+
+    def describe(project):
+        return (f"adjusting {source}: {len(project.photos)} photos, {len(project.points)} points, "
+                f"{len(project.photo_coordinates)} photo coordinates, {len(project.control)} control items")
+
+    def solve(project, stage):
+        options = project.options
+        start = time.perf_counter()
+        start_report = None
+        stage.text = "setting up the bundle"
         bundle = to_bundle(project)
         if needs_approximations(project):
-            stage = "finding the approximations (relative orientation, resection, intersection, absolute orientation)"
+            stage.text = ("finding the approximations (relative orientation, resection, intersection, "
+                          "absolute orientation)")
             note(args.quiet, "  finding approximations the paper's way: relative orientation of the best pair, "
                              "resections and intersections into one block, then one absolute orientation of "
                              "the whole block with all its control")
             start_report = bundle.initial_values()
             note(args.quiet, f"  approximations found ({time.perf_counter() - start:.1f} s); adjusting")
-        stage = f"adjusting {len(project.photos)} photos and {len(project.points)} points"
+        stage.text = f"adjusting {len(project.photos)} photos and {len(project.points)} points"
         result = call_with_progress(bundle.adjust, progress_printer(args.quiet),
                                     datum=bundle_datum(options["datum"]),
                                     max_iterations=options["max_iterations"], tolerance=options["tolerance"])
-    except Exception as exc:          # a valid file never crashes the program: report and exit 1
-        return fail(source, "the adjustment", exc, args.traceback, stage)
-    note(args.quiet, f"  converged in {result.iterations} iterations ({time.perf_counter() - start:.1f} s)"
-                     + _stalled_words(result))
-    try:
-        report = bundle_report(project, result, start=start_report)
-        contents, figures = collect_outputs(outputs, report, lambda: bundle_result_dict(project, result),
-                                            lambda: bundle_figures(project, result))
-    except Exception as exc:
-        return fail(source, "the report", exc, args.traceback, "writing the report and figures")
-    return finish(source, outputs, report, contents, figures, args)
+        return (result, start_report), (f"  converged in {result.iterations} iterations "
+                                        f"({time.perf_counter() - start:.1f} s)" + _stalled_words(result))
+
+    def outputs_of(project, solved):
+        result, start_report = solved
+        return (bundle_report(project, result, start=start_report), lambda: bundle_result_dict(project, result),
+                lambda: bundle_figures(project, result))
+
+    return run_file(args, source, read_project, "the adjustment", describe, solve, outputs_of)
 
 
 def _stalled_words(result):

@@ -10,10 +10,9 @@ import time
 from types import SimpleNamespace
 
 from ..project.files import read_model
-from ..project.outputs import OutputError
 from ..report.orientation import orientation_report, orientation_result_dict
 from ..sequential.absolute_orientation import absolute_orientation
-from .adjust import add_output_arguments, collect_outputs, fail, finish, note, plan, read_input, usage_error
+from .adjust import add_output_arguments, run_file
 
 HELP = "absolute orientation of a model file from relative control; report, --out JSON, --figures"
 
@@ -38,25 +37,18 @@ def orient(model):
 def run(args):
     from ..report.figures import orientation_figures
     source = args.model
-    try:
-        outputs = plan(args, source)
-    except OutputError as exc:
-        return usage_error(exc)
-    model, code = read_input(read_model, source, args.traceback)
-    if model is None:
-        return code
-    note(args.quiet, f"orienting {source}: {len(model.model_points)} model points, {len(model.control)} control items")
-    start = time.perf_counter()
-    try:
+
+    def describe(model):
+        return f"orienting {source}: {len(model.model_points)} model points, {len(model.control)} control items"
+
+    def solve(model, stage):
+        stage.text = f"solving Eq. (1) for the 7 parameters from {len(model.control)} control items"
+        start = time.perf_counter()
         result = orient(model)
-    except Exception as exc:          # a valid file never crashes the program: report and exit 1
-        return fail(source, "the absolute orientation", exc, args.traceback,
-                    f"solving Eq. (1) for the 7 parameters from {len(model.control)} control items")
-    note(args.quiet, f"  solved in {result.iterations} iterations ({time.perf_counter() - start:.1f} s)")
-    try:
-        report = orientation_report(model, result)
-        contents, figures = collect_outputs(outputs, report, lambda: orientation_result_dict(model, result),
-                                            lambda: orientation_figures(model, result))
-    except Exception as exc:
-        return fail(source, "the report", exc, args.traceback, "writing the report and figures")
-    return finish(source, outputs, report, contents, figures, args)
+        return result, f"  solved in {result.iterations} iterations ({time.perf_counter() - start:.1f} s)"
+
+    def outputs_of(model, result):
+        return (orientation_report(model, result), lambda: orientation_result_dict(model, result),
+                lambda: orientation_figures(model, result))
+
+    return run_file(args, source, read_model, "the absolute orientation", describe, solve, outputs_of)
