@@ -21,6 +21,10 @@ circle         >= 4 ids                value: radius if known, Eq. (53)-(54)
 control_point  1 id                    coordinates (X, Y, Z), None where unknown
 ============== ======================= =========================================
 
+Every per-kind fact (points, unit and value rules, constraint or observed,
+conditions, start priority, colour) is one row of the table of control
+kinds, photolib.model.kinds; ``MIN_POINTS`` and ``EXACT_POINTS`` are views of it.
+
 ``sigma`` is the standard deviation of an observed value (None: exact).
 ``axis`` refines some kinds for the sequential system, e.g. a vertical plane
 known parallel to "XZ" or "YZ", or the side of a horizontal angle known
@@ -29,14 +33,10 @@ along "X" or "Y".
 from dataclasses import dataclass, field
 import math
 
-MIN_POINTS = {
-    "distance": 2, "angle": 3, "horizontal_angle": 3, "vertical_angle": 3,
-    "vertical_plane": 3, "horizontal_plane": 3, "plane": 4,
-    "vertical_line": 2, "horizontal_line": 2, "line": 3,
-    "sphere": 5, "circle": 4, "control_point": 1,
-}
-EXACT_POINTS = {"distance": 2, "angle": 3, "horizontal_angle": 3, "vertical_angle": 3, "control_point": 1}
-KINDS = tuple(MIN_POINTS)
+from .kinds import KIND_TABLE, KINDS
+
+MIN_POINTS = {name: row.min_points for name, row in KIND_TABLE.items()}
+EXACT_POINTS = {name: row.exact_points for name, row in KIND_TABLE.items() if row.exact_points is not None}
 
 
 class ControlError(ValueError):
@@ -92,11 +92,11 @@ class ControlItem:
             v = float(self.value)
             if not math.isfinite(v):
                 raise ControlError(f"{self.label}: value {self.value} is not finite")
-            if self.kind in ("distance", "sphere", "circle") and v <= 0:
+            if KIND_TABLE[self.kind].unit == "length" and v <= 0:
                 raise ControlError(f"{self.label}: a known length must be positive, got {v}")
-            if self.kind.endswith("angle") and not (0.0 < v < math.pi):
+            if KIND_TABLE[self.kind].unit == "angle" and not (0.0 < v < math.pi):
                 raise ControlError(f"{self.label}: an angle must lie strictly between 0 and pi, got {v}")
-        elif self.kind in ("distance", "angle"):
+        elif KIND_TABLE[self.kind].value == "required":
             raise ControlError(f"{self.label}: needs its known value")
         if self.sigma is not None and not (math.isfinite(self.sigma) and self.sigma > 0):
             raise ControlError(f"{self.label}: standard deviation {self.sigma} must be positive and finite")

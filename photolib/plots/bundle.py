@@ -7,20 +7,16 @@ from matplotlib.colors import ListedColormap
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..model import kinds
 from ..model.geometry import confidence_radius, error_ellipses
 from ..simultaneous.datum import TRANSFORMATIONS
 from .common import PLAIN_TEXT, axes_or_new as _axes, draw_ellipses
 
 __all__ = ["plot_datum_table", "plot_redundancy_numbers", "plot_w_tests", "plot_plan", "KIND_COLOURS"]
 
-KIND_COLOURS = {"photo coordinates": "tab:blue", "distance": "tab:red", "angle": "tab:green",
-                "horizontal_angle": "mediumseagreen", "vertical_angle": "darkgreen",
-                "sphere": "tab:purple", "circle": "tab:brown", "control_point": "tab:orange",
-                "approximate point": "tab:grey", "approximate photo": "tab:olive",
-                # constraints (exact, no residuals) have colours too, for plots of all kinds
-                "vertical_plane": "tab:cyan", "horizontal_plane": "lightseagreen", "plane": "steelblue",
-                "vertical_line": "tab:pink", "horizontal_line": "hotpink", "line": "palevioletred",
-                "minimal constraint": "black"}
+#: the kinds' colours (photolib.model.kinds) and those of the other observations
+KIND_COLOURS = {"photo coordinates": "tab:blue", **kinds.KIND_COLOURS,
+                "approximate point": "tab:grey", "approximate photo": "tab:olive", "minimal constraint": "black"}
 
 
 def plot_datum_table(cases, ax=None):

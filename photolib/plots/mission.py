@@ -26,19 +26,13 @@ from matplotlib.lines import Line2D
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..model.kinds import KIND_COLOURS
 from ..simultaneous.rays import rotation_matrices
 from .common import axes_or_new as _axes
 
-__all__ = ["CONTROL_COLOURS", "plot_mission_plan", "plot_angle_sensitivity", "plot_reliability_sweep",
+__all__ = ["plot_mission_plan", "plot_angle_sensitivity", "plot_reliability_sweep",
     "plot_off_plane", "plot_monte_carlo", "plot_control_precision", "plot_error_comparison",
     "plot_error_vectors", "plot_point_redundancy"]
-
-CONTROL_COLOURS = {
-    "distance": "tab:red", "angle": "tab:green", "horizontal_angle": "tab:olive",
-    "vertical_angle": "tab:cyan", "vertical_plane": "tab:orange", "horizontal_plane": "gold",
-    "plane": "tab:pink", "vertical_line": "black", "horizontal_line": "tab:brown", "line": "tab:grey",
-    "sphere": "tab:purple", "circle": "tab:blue", "control_point": "darkred",
-}
 
 
 def _check_same_length(name, *arrays):
@@ -71,7 +65,7 @@ def plot_mission_plan(mission, items=None, ax=None, view_length=2.0, annotate_it
     lookup = {**xyz, **stations}
     handles, stacked = {}, {}
     for item in items:
-        colour = CONTROL_COLOURS.get(item.kind, "black")
+        colour = KIND_COLOURS[item.kind]
         P = np.array([lookup[p] for p in item.points])
         if item.kind.endswith("angle"):
             for side in (1, 2):

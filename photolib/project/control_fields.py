@@ -2,7 +2,8 @@
 every error is collected with the item it belongs to."""
 import math
 
-from ..model.control import EXACT_POINTS, KINDS, MIN_POINTS, ControlError, ControlItem
+from ..model.control import EXACT_POINTS, MIN_POINTS, ControlError, ControlItem
+from ..model.kinds import KINDS
 from .checks import (check_number, id_problem, _label, object_list, quote, short, sigma_field, text_field,
                      type_name, unknown_fields)
 from .format import ANGLE_VALUED, AXES, CAMERA_KINDS, CONTROL_FIELDS, LENGTH_VALUED, NO_VALUE, VALUE_REQUIRED

@@ -3,7 +3,7 @@
 from dataclasses import dataclass, field
 import math
 
-from ..model.control import KINDS
+from ..model.kinds import KIND_TABLE, KINDS
 
 __all__ = ["PROJECT_FORMAT", "MODEL_FORMAT", "RESULT_FORMAT", "VERSION", "LENGTH_UNITS", "ANGLE_UNITS",
     "Units", "Photo", "ObjectPoint", "PhotoCoordinate", "Project", "DatumChoice", "ModelPoint",
@@ -22,19 +22,20 @@ LENGTH_UNITS = {"m": 1.0, "km": 1000.0, "cm": 0.01, "mm": 0.001, "um": 1e-6,
 ANGLE_UNITS = {"rad": 1.0, "mrad": 0.001, "deg": math.pi / 180.0, "gon": math.pi / 200.0,
                "arcsec": math.pi / 648000.0}
 
+# the per-kind rules come from the table of control kinds (photolib.model.kinds)
 #: the kinds whose ``value`` is a length, and those whose ``value`` is an angle
-LENGTH_VALUED = ("distance", "sphere", "circle")
-ANGLE_VALUED = ("angle", "horizontal_angle", "vertical_angle")
+LENGTH_VALUED = tuple(k for k in KINDS if KIND_TABLE[k].unit == "length")
+ANGLE_VALUED = tuple(k for k in KINDS if KIND_TABLE[k].unit == "angle")
 
 #: kinds that need their value, and kinds that take none
-VALUE_REQUIRED = ("distance", "angle")
-NO_VALUE = tuple(k for k in KINDS if k not in LENGTH_VALUED + ANGLE_VALUED + ("control_point",))
+VALUE_REQUIRED = tuple(k for k in LENGTH_VALUED + ANGLE_VALUED if KIND_TABLE[k].value == "required")
+NO_VALUE = tuple(k for k in KINDS if KIND_TABLE[k].value == "none")
 
 #: kinds that may name camera stations (photo ids) among their points
-CAMERA_KINDS = ("distance", "control_point")
+CAMERA_KINDS = tuple(k for k in KINDS if KIND_TABLE[k].cameras)
 
 #: the refinements ``axis`` may take, per kind (sequential system, Eq. (13)-(14), (23)-(25))
-AXES = {"vertical_plane": ("XZ", "YZ"), "horizontal_angle": ("X", "Y")}
+AXES = {k: KIND_TABLE[k].axes for k in KINDS if KIND_TABLE[k].axes}
 EXTERIOR_ANGLES = ("omega", "phi", "kappa")
 EXTERIOR_POSITION = ("X", "Y", "Z")
 

@@ -5,6 +5,7 @@ import numpy as np
 from ..adjust.dense import Term
 from ..conditions import instances, point_blocks
 from ..model.control import ControlError, ControlItem
+from ..model.kinds import KIND_TABLE
 from .closed_forms import circle_fit, sphere_fit
 
 __all__ = ["object_terms"]
@@ -16,6 +17,11 @@ def _pattern(name, idx):
     """Point blocks of ``name`` over the paper's instance pattern of an item's point indices (n, 3)."""
     inst = instances(name, len(idx))
     return {b: ("points", idx[inst[:, k]]) for k, b in enumerate(point_blocks(name))}
+
+
+def _patterns(kind, n):
+    """The conditions the kind's row (photolib.model.kinds) lays out over its ``n`` points."""
+    return [name for name, need in KIND_TABLE[kind].patterns if n >= need]
 
 
 def _pair(name, a, b, idx, blocks_extra=None):
@@ -64,39 +70,24 @@ def object_terms(item, obs, chain, first_col, object_xyz):
         else:
             terms.append(T("point_point_distance", _pair("point_point_distance", 0, 1, idx, {"S_js": D})))
     elif kind in ("angle", "horizontal_angle", "vertical_angle"):
-        if kind == "horizontal_angle":
-            terms.append(T("horizontal_plane", _pattern("horizontal_plane", idx)))
-            if item.axis:           # the side apex -> point 2 along Y: X2 - X1 = 0 (row x of Eq. (39))
-                axis = item.axis.upper()
-                if axis not in ("X", "Y"):
-                    raise ControlError(f"{item.label}: axis must be 'X' or 'Y', got {item.axis!r}")
-                terms.append(T("vertical_line", _pair("vertical_line", 0, 1, idx), rows=[0 if axis == "Y" else 1]))
-        elif kind == "vertical_angle":
-            terms.append(T("vertical_plane", _pattern("vertical_plane", idx)))
+        terms += [T(name, _pattern(name, idx)) for name in _patterns(kind, n)]   # a horizontal/vertical angle's plane
+        if kind == "horizontal_angle" and item.axis:   # the side apex -> point 2 along Y: X2 - X1 = 0 (row x of Eq. (39))
+            axis = item.axis.upper()
+            if axis not in ("X", "Y"):
+                raise ControlError(f"{item.label}: axis must be 'X' or 'Y', got {item.axis!r}")
+            terms.append(T("vertical_line", _pair("vertical_line", 0, 1, idx), rows=[0 if axis == "Y" else 1]))
         if item.value is not None:
             theta = ("vector", [("l", obs.scalar(item.name, item.value, item.sigma))])
             terms.append(T("angle", {"point_1": ("points", idx[None, 0]), "point_2": ("points", idx[None, 1]),
                                      "point_3": ("points", idx[None, 2]), "theta": theta}))
-    elif kind == "vertical_plane":
-        axis = (item.axis or "").upper()
-        if axis in ("XZ", "YZ"):   # Y_i - Y_1 = 0 (XZ) or X_i - X_1 = 0 (YZ): a row of Eq. (39)
-            terms.append(T("vertical_line", _pattern("vertical_line", idx), rows=[1 if axis == "XZ" else 0]))
-        elif axis:
+    elif kind == "vertical_plane" and item.axis:
+        axis = item.axis.upper()
+        if axis not in ("XZ", "YZ"):
             raise ControlError(f"{item.label}: axis must be 'XZ' or 'YZ', got {item.axis!r}")
-        else:
-            terms.append(T("vertical_plane", _pattern("vertical_plane", idx)))
-    elif kind == "horizontal_plane":
-        terms.append(T("horizontal_plane", _pattern("horizontal_plane", idx)))
-    elif kind == "plane":
-        terms.append(T("general_plane", _pattern("general_plane", idx)))
-    elif kind == "vertical_line":
-        terms.append(T("vertical_line", _pattern("vertical_line", idx)))
-    elif kind == "horizontal_line":
-        terms.append(T("horizontal_line_level", _pattern("horizontal_line_level", idx)))
-        if n >= 3:
-            terms.append(T("horizontal_line_plan", _pattern("horizontal_line_plan", idx)))
-    elif kind == "line":
-        terms.append(T("general_line", _pattern("general_line", idx)))
+        # Y_i - Y_1 = 0 (XZ) or X_i - X_1 = 0 (YZ): a row of Eq. (39)
+        terms.append(T("vertical_line", _pattern("vertical_line", idx), rows=[1 if axis == "XZ" else 0]))
+    elif KIND_TABLE[kind].constraint:
+        terms += [T(name, _pattern(name, idx)) for name in _patterns(kind, n)]
     elif kind in ("sphere", "circle"):
         P = object_xyz(item.points)
         if kind == "sphere":

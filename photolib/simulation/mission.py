@@ -44,7 +44,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..model.control import MIN_POINTS, ControlItem
+from ..model.control import ControlItem
+from ..model.kinds import KIND_TABLE
 from ..model.rotation import opk_from_matrix
 from ..simultaneous.rays import project, rotation_matrices
 
@@ -415,7 +416,7 @@ def simulate_mission(seed=0, n_photos=6, n_points=None, sigma_photo=SIGMA_PHOTO,
         remaining = [p for p in item.points if p in known]
         if len(remaining) == len(item.points):
             kept_control.append(item)
-        elif len(remaining) >= MIN_POINTS[item.kind] and item.kind not in ("distance", "angle", "horizontal_angle"):
+        elif KIND_TABLE[item.kind].partial and len(remaining) >= KIND_TABLE[item.kind].min_points:
             kept_control.append(replace(item, points=tuple(remaining)))
         else:
             dropped.append(item.name)

@@ -53,10 +53,11 @@ import numpy as np
 from .. import conditions
 from ..adjust import iterate, layout as adjust_layout, terms as adjust_terms
 from ..model.control import ControlError, ControlItem
+from ..model.kinds import KIND_TABLE
 from . import datum as datum_module
 from .approach import angle_band, approach_start, needs_approach
 from .bundle_result import BundleResult
-from .bundle_terms import (CONSTRAINT_KINDS, PHOTO_COORDINATES, BundleError, Label, Record, batch,
+from .bundle_terms import (PHOTO_COORDINATES, BundleError, Label, Record, batch,
                            control_point_records, fit_circle, fit_sphere, _sigma, vector)
 from .initial_values import initial_values
 
@@ -150,7 +151,7 @@ class Bundle:
         """A ControlItem (photolib.model.control): relative control, or a control point."""
         if not isinstance(item, ControlItem):
             raise BundleError(f"add_control needs a ControlItem, got {type(item).__name__}")
-        if item.kind in CONSTRAINT_KINDS and item.sigma is not None:
+        if KIND_TABLE[item.kind].constraint and item.sigma is not None:
             raise ControlError(f"{item.label}: a {item.kind.replace('_', ' ')} is a constraint without "
                                "observational error in the simultaneous system; give no sigma")
         if any(c.name == item.name for c in self.control):
@@ -272,6 +273,11 @@ class Bundle:
             for row in conditions.instances(name, len(ids)):
                 add(name, [order[i] for i in row] + list(extra))
 
+        def patterns():
+            for name, need in KIND_TABLE[kind].patterns:     # the kind's row in photolib.model.kinds
+                if len(ids) >= need:
+                    pattern(name)
+
         if kind == "distance":
             a, b = ids
             if a[0] == "station" and b[0] == "station":
@@ -285,18 +291,9 @@ class Bundle:
             if item.value is not None:
                 self._check_angle(item, ids)
                 add("angle", ids, item.value, item.sigma)
-            if kind == "horizontal_angle":
-                pattern("horizontal_plane")
-            elif kind == "vertical_angle":
-                pattern("vertical_plane")
-        elif kind in ("vertical_plane", "horizontal_plane", "vertical_line", "line"):
-            pattern({"line": "general_line"}.get(kind, kind))
-        elif kind == "plane":
-            pattern("general_plane")
-        elif kind == "horizontal_line":
-            pattern("horizontal_line_level")
-            if len(ids) >= 3:
-                pattern("horizontal_line_plan")
+            patterns()                        # the plane of a horizontal or vertical angle
+        elif KIND_TABLE[kind].constraint:
+            patterns()
         elif kind in ("sphere", "circle"):
             s = len(shapes)
             approx = np.array([self._position(r) for r in ids])

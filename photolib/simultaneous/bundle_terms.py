@@ -17,10 +17,9 @@ from ..adjust import errors, terms as adj
 from ..model import geometry
 from ..model.control import ControlError
 
-__all__ = ["BundleError", "CONSTRAINT_KINDS", "PHOTO_COORDINATES", "fit_sphere", "fit_circle",
+__all__ = ["BundleError", "PHOTO_COORDINATES", "fit_sphere", "fit_circle",
     "onto_shape"]
 
-CONSTRAINT_KINDS = ("vertical_plane", "horizontal_plane", "plane", "vertical_line", "horizontal_line", "line")
 PHOTO_COORDINATES = "photo coordinates"
 
 

@@ -14,14 +14,15 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..model.control import MIN_POINTS, ControlError
+from ..model.control import ControlError
 from ..model.geometry import PARAMETERS
+from ..model.kinds import KIND_TABLE, START_PRIORITY
 from ..model.rotation import opk_from_matrix, rotation_opk
 from ..sequential.absolute_orientation import absolute_orientation
 from . import intersection, relative, resection
 from .bundle_terms import BundleError, fit_circle, fit_sphere
 
-__all__ = ["initial_values", "photo_in_object_space", "SEQUENTIAL_PRIORITY"]
+__all__ = ["initial_values", "photo_in_object_space"]
 
 # The block's absolute orientation only starts the bundle, which refines every value to its own
 # tolerance: 1e-8 (relative corrections) saves a third of the orientation's iterations.
@@ -41,7 +42,7 @@ def initial_values(bundle, pair=None, up=(0.0, 1.0, 0.0)):
        cannot determine is held at s = 1, no rotation, no shift); ``up`` is
        a model vector on the upper side (the left camera's y axis).  When
        the control as a whole is refused, the largest set of items the
-       solution accepts, tried one by one in ``SEQUENTIAL_PRIORITY``.
+       solution accepts, tried one by one in ``START_PRIORITY`` (photolib.model.kinds).
 
     Values given by the user are kept.  Raises OrientationError (a
     ValueError) when no pair can be relatively oriented, BundleError when a
@@ -139,8 +140,7 @@ def _sequential_orientation(bundle, model, exteriors, up, report):
         inside = [p for p in item.points if p in known]
         if len(inside) == len(item.points):
             items.append(item)
-        elif len(inside) >= MIN_POINTS[item.kind] and item.kind not in ("distance", "angle", "horizontal_angle",
-                                                                        "vertical_angle", "control_point"):
+        elif KIND_TABLE[item.kind].partial and len(inside) >= KIND_TABLE[item.kind].min_points:
             items.append(replace(item, points=tuple(inside)))
     report["absolute_orientation_items"], report["absolute_orientation_skipped"] = [], []
     parameters, R = _absolute_orientation(model, cameras, items, up, report)
@@ -200,7 +200,7 @@ def _absolute_orientation(model, cameras, items, up, report):
         why = _unusable(result, PARAMETERS)
         return (None, why) if why else (result, None)
 
-    items = sorted(items, key=lambda i: SEQUENTIAL_PRIORITY.index(i.kind))
+    items = sorted(items, key=lambda i: START_PRIORITY.index(i.kind))
     result, why = orient(items)               # the whole block as one model, all control at once
     used, errors = (items, []) if result is not None else ([], [f"all items together: {why}"])
     pending = list(items) if result is None else []
@@ -239,11 +239,6 @@ def _unusable(result, names):
     if not np.isfinite(values).all() or not 1e-9 < values[0] < 1e9:
         return f"the orientation is degenerate (s = {values[0]:.3g})"
     return None
-
-
-SEQUENTIAL_PRIORITY = ("control_point", "vertical_line", "horizontal_plane", "horizontal_angle", "distance",
-                       "sphere", "horizontal_line", "vertical_plane", "vertical_angle", "angle", "circle",
-                       "plane", "line")
 
 
 def _intersect_new(coords, photos, interiors, points, report):

@@ -418,5 +418,5 @@ def test_angle_statistics_report_each_kind():
     kinds = {o.kind: list(o.labels) for o in r.statistics.observations}
     assert kinds["angle"] == ["strut angle"] and kinds["horizontal_angle"] == ["marker angle"]
     from photolib.plots.bundle import KIND_COLOURS
-    from photolib.model.control import KINDS
+    from photolib.model.kinds import KINDS
     assert all(k in KIND_COLOURS for k in KINDS + ("photo coordinates",))
