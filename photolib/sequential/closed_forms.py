@@ -86,21 +86,14 @@ def sphere_fit(P, item):
 
 
 def circle_fit(P, item, sigma=None):
-    """Centre, radius and normal of the circle through P (plane fit, then algebraic circle).
+    """Centre, radius and normal of the circle through P (:func:`photolib.model.geometry.fit_circle`).
 
-    The in-plane frame is right-handed, (e1, normal x e1, normal), where
-    :func:`photolib.model.geometry.fit_circle` takes the first two principal axes:
-    the same circle up to rounding; kept so that the sequential system's
-    numbers do not change in the last digit.
+    The plane fit checks, with the noise ``sigma``, that the points are not
+    on a line, and names the item when they are.
     """
     normal, _ = plane_fit(P, item, sigma)
-    m, _, axes = geometry.principal_axes(P)
-    e1 = axes[0]
-    e2 = np.cross(normal, e1)
-    uv = np.column_stack([(P - m) @ e1, (P - m) @ e2])
-    abc = geometry.circle_in_plane(uv)
-    radius = math.sqrt(max(abc[2] + abc[:2] @ abc[:2], 0.0))
-    return m + abc[0] * e1 + abc[1] * e2, radius, normal
+    circle = geometry.fit_circle(P)
+    return circle.centre, circle.radius, normal
 
 
 def level_from_vertical(z_model, up=None):
