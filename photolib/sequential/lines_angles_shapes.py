@@ -10,7 +10,7 @@ from ..model.control import ControlError, ControlItem
 from ..model.rotation import rotation_about_line, rotation_omega, rotation_opk, rotation_phi
 from .closed_forms import (_check_angle, circle_fit, level_from_vertical, line_fit, model_coordinates,
                            plane_fit, _points, require, sphere_fit, _wrap)
-from .result import (_adjust, levelling_result, _names, _nothing, pairwise_vertical, pattern_blocks,
+from .result import (_adjust, levelled, _names, _nothing, pairwise_vertical, pattern_blocks,
                      repeat_terms)
 
 __all__ = ["vertical_lines", "one_horizontal_line", "horizontal_lines", "inclined_line", "known_angle",
@@ -32,11 +32,7 @@ def vertical_lines(model, items, up=None, sigma=None):
         require(item, ("vertical_line",), 2)
         fits.append(line_fit(_points(lookup, item), item, sigma))
     vertical = min(fits, key=lambda f: f[1])[0]
-    obs = Observations(lookup, sigma, cams)
-    terms = [repeat_terms("vertical_line_level", item, obs.points(item.points, item), [("x", 0), ("x", 1)])
-             for item in items]
-    return levelling_result("vertical_lines", "20-21", items, obs, terms, vertical, up,
-                             "omega and phi: the model is levelled (kappa, s, C stay free)")
+    return levelled("vertical_lines", "20-21", "vertical_line_level", items, (lookup, sigma, cams), vertical, up)
 
 
 def one_horizontal_line(model, item, sigma=None):
@@ -89,11 +85,7 @@ def horizontal_lines(model, items, up=None, sigma=None):
         dirs.append(d)
         noise.append(e)
     vertical = pairwise_vertical(dirs, [i.name for i in items], noise, "the horizontal lines")
-    obs = Observations(lookup, sigma, cams)
-    terms = [repeat_terms("horizontal_lines_level", item, obs.points(item.points, item), [("x", 0), ("x", 1)])
-             for item in items]
-    return levelling_result("horizontal_lines", "22", items, obs, terms, vertical, up,
-                             "omega and phi: the model is levelled (kappa, s, C stay free)")
+    return levelled("horizontal_lines", "22", "horizontal_lines_level", items, (lookup, sigma, cams), vertical, up)
 
 
 def inclined_line(model, item, sigma=None):

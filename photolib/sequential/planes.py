@@ -10,7 +10,7 @@ from ..model.control import ControlError, ControlItem
 from ..model.rotation import rotation_about_line, rotation_kappa, rotation_omega, rotation_phi
 from .closed_forms import (level_from_vertical, model_coordinates, parallel_angles, plane_fit, _points,
                            require, trace_angles)
-from .result import (_adjust, levelling_result, _names, _nothing, pairwise_vertical, pattern_blocks,
+from .result import (_adjust, levelled, _names, _nothing, pairwise_vertical, pattern_blocks,
                      repeat_terms)
 
 __all__ = ["scale_from_distances", "one_vertical_plane", "vertical_plane_parallel", "vertical_planes",
@@ -164,9 +164,6 @@ def vertical_planes(model, items, up=None, sigma=None):
         normals.append(n)
         noise.append(e)
     vertical = pairwise_vertical(normals, [i.name for i in items], noise, "the vertical planes")
-    obs = Observations(lookup, sigma, cams)
-    terms = [repeat_terms("vertical_planes_level", item, obs.points(item.points, item), [("x", 0), ("x", 1)])
-             for item in items]
     omega0, phi0 = level_from_vertical(vertical, up)
     R0 = rotation_phi(phi0) @ rotation_omega(omega0)
     for item in items:   # Eq. (16) needs points 1 and 2 apart in plan after levelling
@@ -174,8 +171,7 @@ def vertical_planes(model, items, up=None, sigma=None):
         if np.linalg.norm(P[1, :2] - P[0, :2]) <= 1e-6 * np.linalg.norm(P[1] - P[0]):
             raise ControlError(f"{item.label}: its points 1 and 2 lie on one vertical; Eq. (16) needs them "
                                "apart in plan (reorder the points)")
-    return levelling_result("vertical_planes", "15-17", items, obs, terms, vertical, up,
-                             "omega and phi: the model is levelled (kappa, s, C stay free)")
+    return levelled("vertical_planes", "15-17", "vertical_planes_level", items, (lookup, sigma, cams), vertical, up)
 
 
 def horizontal_planes(model, items, up=None, sigma=None):
@@ -196,11 +192,8 @@ def horizontal_planes(model, items, up=None, sigma=None):
         require(item, ("horizontal_plane", "horizontal_angle"), 3)
         fits.append(plane_fit(_points(lookup, item), item, sigma))
     vertical = min(fits, key=lambda f: f[1])[0]
-    obs = Observations(lookup, sigma, cams)
-    terms = [repeat_terms("horizontal_plane_level", item, obs.points(item.points, item), [("x", 0), ("x", 1)])
-             for item in items]
-    return levelling_result("horizontal_planes", "18-19", items, obs, terms, vertical, up,
-                             "omega and phi: the model is levelled (kappa, s, C stay free)")
+    return levelled("horizontal_planes", "18-19", "horizontal_plane_level", items, (lookup, sigma, cams), vertical,
+                    up)
 
 
 def inclined_plane(model, item, sigma=None):

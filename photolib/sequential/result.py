@@ -126,6 +126,15 @@ def levelling_result(case, equations, items, obs, terms, vertical, up, determine
     return result
 
 
+def levelled(case, equations, condition, items, model_data, vertical, up):
+    """The model levelled by ``items``, each giving the condition ``condition`` on its points:
+    omega and phi from ``vertical``, then adjusted (``model_data``: lookup, sigma, cameras)."""
+    obs = Observations(*model_data)
+    terms = [repeat_terms(condition, item, obs.points(item.points, item), [("x", 0), ("x", 1)]) for item in items]
+    return levelling_result(case, equations, items, obs, terms, vertical, up,
+                            "omega and phi: the model is levelled (kappa, s, C stay free)")
+
+
 def pairwise_vertical(directions, labels, noise, what):
     """The vertical as the cross product of the most nearly perpendicular pair of horizontal directions."""
     best = None
