@@ -157,15 +157,21 @@ def _points(errors, data, units):
     return points, seen, control
 
 
-def _project_options(errors, data, units, photo_ids, point_ids):
+def _options_object(errors, data, defaults, allowed):
+    """(the defaults, the file's options object or None): None when absent or not an object (reported)."""
     raw = data.get("options")
-    options = dict(DEFAULT_OPTIONS)
+    if raw is not None and not isinstance(raw, dict):
+        errors.add("options", f"must be an object, got {type_name(raw)}")
+        raw = None
+    if raw is not None:
+        unknown_fields(errors, "options", raw, allowed)
+    return dict(defaults), raw
+
+
+def _project_options(errors, data, units, photo_ids, point_ids):
+    options, raw = _options_object(errors, data, DEFAULT_OPTIONS, PROJECT_OPTIONS)
     if raw is None:
         return options
-    if not isinstance(raw, dict):
-        errors.add("options", f"must be an object, got {type_name(raw)}")
-        return options
-    unknown_fields(errors, "options", raw, PROJECT_OPTIONS)
     if raw.get("datum") is not None:
         options["datum"] = _datum(errors, raw["datum"], photo_ids, point_ids)
     for key, (low, high), integer in (("max_iterations", MAX_ITERATIONS_RANGE, True),
@@ -364,14 +370,9 @@ def validate_model(data, source="<model>"):
 
 
 def _model_options(errors, data):
-    raw = data.get("options")
-    options = dict(DEFAULT_MODEL_OPTIONS)
+    options, raw = _options_object(errors, data, DEFAULT_MODEL_OPTIONS, MODEL_OPTIONS)
     if raw is None:
         return options
-    if not isinstance(raw, dict):
-        errors.add("options", f"must be an object, got {type_name(raw)}")
-        return options
-    unknown_fields(errors, "options", raw, MODEL_OPTIONS)
     up = vector_field(errors, "options", raw, "up", 3)
     if up is not None:
         if not any(up):

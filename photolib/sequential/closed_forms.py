@@ -46,6 +46,18 @@ def require(item, kinds, min_points=None):
                            f"got {len(item.points)}")
 
 
+def fit_each(items, kinds, min_points, fit, lookup, sigma):
+    """(vectors, noise): each item checked (:func:`require`) and fitted by ``fit`` (:func:`plane_fit`
+    gives plane normals, :func:`line_fit` line directions) to its model points."""
+    vectors, noise = [], []
+    for item in items:
+        require(item, kinds, min_points)
+        vector, error = fit(_points(lookup, item), item, sigma)
+        vectors.append(vector)
+        noise.append(error)
+    return vectors, noise
+
+
 def plane_fit(P, item, sigma=None):
     """Unit normal of the plane through points P (n, 3), and its angular noise (geometry.fit_plane).
 

@@ -8,7 +8,7 @@ import numpy as np
 from ..adjust.dense import Chain, Observations, Term
 from ..model.control import ControlError, ControlItem
 from ..model.rotation import rotation_about_line, rotation_omega, rotation_opk, rotation_phi
-from .closed_forms import (_check_angle, circle_fit, level_from_vertical, line_fit, model_coordinates,
+from .closed_forms import (_check_angle, circle_fit, fit_each, level_from_vertical, line_fit, model_coordinates,
                            plane_fit, _points, require, sphere_fit, _wrap)
 from .result import (_adjust, levelled, _names, _nothing, pairwise_vertical, pattern_blocks,
                      repeat_terms)
@@ -78,12 +78,7 @@ def horizontal_lines(model, items, up=None, sigma=None):
         raise ControlError(f"horizontal_lines: needs at least two horizontal lines, got {_names(items)} "
                            "(one line gives a single rotation: use one_horizontal_line)")
     lookup, sigma, cams = model_coordinates(model, sigma)
-    dirs, noise = [], []
-    for item in items:
-        require(item, ("horizontal_line",), 2)
-        d, e = line_fit(_points(lookup, item), item, sigma)
-        dirs.append(d)
-        noise.append(e)
+    dirs, noise = fit_each(items, ("horizontal_line",), 2, line_fit, lookup, sigma)
     vertical = pairwise_vertical(dirs, [i.name for i in items], noise, "the horizontal lines")
     return levelled("horizontal_lines", "22", "horizontal_lines_level", items, (lookup, sigma, cams), vertical, up)
 

@@ -8,7 +8,7 @@ from ..adjust.dense import Observations, Term, assemble
 from ..adjust.statistics import a_posteriori_sigma0
 from ..model.control import ControlError, ControlItem
 from ..model.rotation import rotation_about_line, rotation_kappa, rotation_omega, rotation_phi
-from .closed_forms import (level_from_vertical, model_coordinates, parallel_angles, plane_fit, _points,
+from .closed_forms import (fit_each, level_from_vertical, model_coordinates, parallel_angles, plane_fit, _points,
                            require, trace_angles)
 from .result import (_adjust, levelled, _names, _nothing, pairwise_vertical, pattern_blocks,
                      repeat_terms)
@@ -157,12 +157,7 @@ def vertical_planes(model, items, up=None, sigma=None):
         raise ControlError(f"vertical_planes: needs at least two vertical planes, got {_names(items)} "
                            "(one plane cannot level the model: use one_vertical_plane)")
     lookup, sigma, cams = model_coordinates(model, sigma)
-    normals, noise = [], []
-    for item in items:
-        require(item, ("vertical_plane", "vertical_angle"), 3)
-        n, e = plane_fit(_points(lookup, item), item, sigma)
-        normals.append(n)
-        noise.append(e)
+    normals, noise = fit_each(items, ("vertical_plane", "vertical_angle"), 3, plane_fit, lookup, sigma)
     vertical = pairwise_vertical(normals, [i.name for i in items], noise, "the vertical planes")
     omega0, phi0 = level_from_vertical(vertical, up)
     R0 = rotation_phi(phi0) @ rotation_omega(omega0)
