@@ -48,5 +48,15 @@ lab: $(STAMP)       ## open the book
 codegen: $(STAMP)   ## regenerate photolib/generated from photolib/symbolic
 	$(PY) -m photolib codegen
 
-benchmark: $(STAMP)
-	$(PY) benchmarks/bundle_scaling.py
+# The peers (pycolmap, GTSAM, scipy) live in a venv of their own, installed on demand, never by `make test`.
+BENCH_PY    := build/bench-venv/bin/python
+BENCH_STAMP := build/bench-venv/.peers-installed
+
+$(BENCH_STAMP): benchmarks/requirements.txt pyproject.toml
+	test -x $(BENCH_PY) || python3 -m venv build/bench-venv
+	$(BENCH_PY) -m pip install --quiet -r benchmarks/requirements.txt
+	$(BENCH_PY) -m pip install --quiet --no-deps -e .
+	touch $(BENCH_STAMP)
+
+benchmark: $(BENCH_STAMP)  ## photolib next to pycolmap, GTSAM and scipy on the same networks (one table)
+	$(BENCH_PY) benchmarks/peers.py
