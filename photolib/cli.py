@@ -17,7 +17,7 @@ import pkgutil
 import signal
 import sys
 
-from . import commands
+from . import __version__, commands
 
 INTERRUPTED, BROKEN_PIPE, TERMINATED = 130, 141, 143
 
@@ -31,12 +31,27 @@ def _subcommands():
         yield info.name, importlib.import_module(f"{commands.__name__}.{info.name}")
 
 
+EXIT_CODES = """exit codes:
+  0    done
+  1    the computation failed (a clean message says what failed)
+  2    bad input or usage (every problem of the file is listed)
+  130  interrupted (Ctrl-C); 141 standard output closed by its reader; 143 terminated (SIGTERM)"""
+
+
+def program_name():
+    """``photolib`` when run as the installed command, else ``python -m photolib``."""
+    return "photolib" if os.path.basename(sys.argv[0] or "") == "photolib" else "python -m photolib"
+
+
 def build_parser():
-    parser = argparse.ArgumentParser(prog="python -m photolib",
-                                     description="Relative control for extraterrestrial photogrammetry (Mikhail 1970).")
+    parser = argparse.ArgumentParser(prog=program_name(),
+                                     description="Relative control for extraterrestrial photogrammetry (Mikhail 1970).",
+                                     epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"photolib {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for name, module in _subcommands():
-        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        p = sub.add_parser(name, help=module.HELP, description=module.HELP, epilog=EXIT_CODES,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
         module.add_arguments(p)
         p.set_defaults(run=module.run)
     return parser
@@ -92,3 +107,12 @@ def main(argv=None):
         except BrokenPipeError:
             silence_stdout()
             return BROKEN_PIPE
+
+
+def console():
+    """The installed ``photolib`` command (pyproject ``[project.scripts]``): ``main()`` as the exit code."""
+    try:
+        sys.exit(main())
+    except KeyboardInterrupt:              # Ctrl-C while the modules are imported
+        say("interrupted (Ctrl-C)")
+        sys.exit(INTERRUPTED)

@@ -65,7 +65,7 @@ def in_packages(*packages):
 def test_every_module_is_in_a_package_or_is_an_entry_point():
     """The flat package is gone: at the top only the entry points and the run-time face of generated/."""
     top = sorted(p.name for p in LIBRARY.glob("*.py"))
-    assert top == ["__init__.py", "__main__.py", "cli.py", "conditions.py"], top
+    assert top == ["__init__.py", "__main__.py", "api.py", "cli.py", "conditions.py"], top
     assert sorted(p.name for p in LIBRARY.iterdir() if p.is_dir() and p.name != "__pycache__") == sorted(PACKAGES)
 
 
@@ -148,6 +148,7 @@ def test_no_module_is_over_600_lines(path):
 
 # function-local imports that stay, each for a reason other than style
 LOCAL_IMPORTS = {
+    "photolib/__init__.py": "the Python API loads on first use, so the command line starts without it",
     "photolib/commands/codegen.py": "sympy only when the generator runs",
     "photolib/commands/adjust.py": "matplotlib only when --figures is asked for",
     "photolib/commands/orient.py": "matplotlib only when --figures is asked for",

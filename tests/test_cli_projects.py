@@ -130,8 +130,25 @@ def test_adjust_report_has_every_section(surface):
 def test_adjust_writes_the_figures(surface):
     _, folder = surface
     names = sorted(p.name for p in (folder / "figures").iterdir())
-    assert names == ["plan.png", "residuals.png"]
+    assert names == ["photo_residuals.png", "plan.png", "residuals.png"]
     assert all((folder / "figures" / n).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for n in names)
+
+
+def test_the_residual_figures_show_every_photo_coordinate_and_split_many_photos(monkeypatch):
+    """Each photo's panel holds all its photo coordinates with their residuals; > 12 photos: several files."""
+    from photolib import api
+    from photolib.report import figures
+    project = api.read_project(ROOT / "examples" / "surface.json")
+    result = api.adjust(project).result
+    by_photo = figures._residuals_by_photo(project, result)
+    assert sorted(by_photo) == sorted(p.id for p in project.photos)
+    assert sum(len(xy) for xy, _ in by_photo.values()) == len(project.photo_coordinates)
+    first = [o for o in project.photo_coordinates if o.photo == "P1"]
+    assert np.allclose(by_photo["P1"][0], [o.xy for o in first])
+    monkeypatch.setattr(figures, "PHOTOS_PER_FIGURE", 4)
+    assert sorted(figures.photo_residual_figures(project, result)) == ["photo_residuals_1.png",
+                                                                       "photo_residuals_2.png"]
+    assert [figures._round_scale(v) for v in (0.0013, 0.0042, 0.0077, 0.3)] == [0.001, 0.005, 0.01, 0.2]
 
 
 def test_adjust_prints_the_report_and_progress(tmp_path, capsys):

@@ -194,7 +194,7 @@ def test_ids_are_drawn_as_plain_text_not_mathtext(tmp_path):
     text = json.dumps(documented("photolib-project")).replace('"S1"', '"$P_{3$"')
     done = photolib("adjust", write(tmp_path, text), "--figures", tmp_path / "figures", "--quiet")
     assert done.returncode == 0, done.stderr
-    assert_only(tmp_path / "figures", "plan.png", "residuals.png")
+    assert_only(tmp_path / "figures", "photo_residuals.png", "plan.png", "residuals.png")
 
 
 # --- null: the documented default, or an error ---------------------------------------------------
