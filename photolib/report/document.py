@@ -1,12 +1,14 @@
-"""Readable reports of an adjustment: plain text for the terminal, Markdown for a file.
+"""Readable reports of an adjustment: plain text for the terminal, Markdown or HTML for a file.
 
 A :class:`Report` is a list of blocks (headings, paragraphs, tables) built
-once and rendered twice, so the terminal and the Markdown file always say
-the same thing.  :func:`bundle_report` and :func:`orientation_report` build
+once and rendered as text, Markdown or one self-contained HTML page (figures
+embedded as data URIs, readable offline), so they always say the same thing.  :func:`bundle_report` and :func:`orientation_report` build
 the report of the simultaneous and the sequential system from a validated
 project and the result of its adjustment; all values are shown in the units
 of the input file.
 """
+import base64
+import html
 import math
 
 
@@ -74,6 +76,45 @@ class Report:
                 out.append("|" + "|".join("---:" if a == "r" else "---" for a in align) + "|")
                 out += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in rows]
         return "\n".join(out) + "\n"
+
+
+    def to_html(self, figures=None):
+        """One self-contained HTML page: the same blocks as :meth:`to_markdown`, then ``figures``
+        ({file name: PNG bytes}) embedded as data URIs, so the page reads offline."""
+        out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+               f"<title>{html.escape(self.title)}</title>", f"<style>{HTML_STYLE}</style></head><body>",
+               f"<h1>{html.escape(self.title)}</h1>"]
+        for kind, content in self.blocks:
+            if kind == "heading":
+                out.append(f"<h2>{html.escape(content)}</h2>")
+            elif kind == "paragraph":
+                out.append(f"<p>{html.escape(content)}</p>")
+            elif kind == "bullets":
+                out.append("<ul>" + "".join(f"<li>{html.escape(item)}</li>" for item in content) + "</ul>")
+            else:
+                out.append(_html_table(*content))
+        if figures:
+            out.append("<h2>Figures</h2>")
+            for name, png in figures.items():
+                data = base64.b64encode(png).decode("ascii")
+                out.append(f'<figure><img alt="{html.escape(name)}" src="data:image/png;base64,{data}">'
+                           f"<figcaption>{html.escape(name)}</figcaption></figure>")
+        out.append("</body></html>")
+        return "\n".join(out) + "\n"
+
+
+HTML_STYLE = ("body{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 1em;line-height:1.4}"
+              "table{border-collapse:collapse;margin:0.5em 0;font-size:0.9em}"
+              "th,td{border:1px solid #ccc;padding:0.2em 0.5em}th{background:#f3f3f3}"
+              "td.r{text-align:right;font-variant-numeric:tabular-nums}"
+              "img{max-width:100%}figure{margin:1em 0}figcaption{color:#555;font-size:0.85em}")
+
+
+def _html_table(header, rows, align):
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
+    body = "".join("<tr>" + "".join(f'<td class="{a}">{html.escape(c)}</td>' for c, a in zip(row, align)) + "</tr>"
+                   for row in rows)
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
 def _looks_numeric(text):
