@@ -9,7 +9,7 @@ import numpy as np
 
 from ..model import kinds
 from ..model.geometry import confidence_radius, error_ellipses
-from ..simultaneous.datum import TRANSFORMATIONS
+from ..model.transformations import TRANSFORMATIONS
 from .common import PLAIN_TEXT, axes_or_new as _axes, draw_ellipses
 
 __all__ = ["plot_datum_table", "plot_redundancy_numbers", "plot_w_tests", "plot_plan", "KIND_COLOURS"]

@@ -28,7 +28,9 @@ is fixed per unit of coordinate noise.  Shape parameters (sphere, circle)
 are eliminated by projection.  Rank = number of singular values above
 1e-8 of the largest (or of L); a parameter is *determined* when its unit
 vector is orthogonal to the null space; the null space is described in
-words in the object frame.
+words in the object frame by photolib.model.transformations.in_words, as
+the datum analysis of the simultaneous system describes its free
+transformations.
 """
 from dataclasses import dataclass, field
 
@@ -37,9 +39,10 @@ import numpy as np
 from ..adjust.dense import Chain, Observations, assemble, block_eigh, cofactor_of_conditions
 from ..model.control import ControlError, ControlItem
 from ..model.geometry import PARAMETERS
-from .object_terms import AXES, build_conditions
+from ..model.transformations import in_words
+from .object_terms import build_conditions
 
-__all__ = ["Determinability", "analyse", "rank_analysis", "describe"]
+__all__ = ["Determinability", "analyse", "rank_analysis"]
 
 
 
@@ -87,130 +90,6 @@ def rank_analysis(A, B, q, column_scale, n_main=7, rtol=1e-8, reference=1.0, min
         rank = int(np.sum(singular > max(rtol * max(singular.max(), reference), min_singular)))
     null = Vt[rank:].T                              # scaled coordinates, orthonormal
     return rank, singular, null, Jm
-
-
-def _null_basis(M, tol=1e-9):
-    """Orthonormal basis (k, d) of the null space of M (r, k)."""
-    if M.shape[1] == 0:
-        return np.zeros((0, 0))
-    _, sv, Vt = np.linalg.svd(M, full_matrices=True)
-    rank = int(np.sum(sv > tol * max(sv.max(initial=0.0), 1.0)))
-    return Vt[rank:].T
-
-
-def _complement(basis, k):
-    """Orthonormal complement in R^k of the columns of basis (k, d)."""
-    if basis.shape[1] == 0:
-        return np.eye(k)
-    return _null_basis(basis.T)
-
-
-def _canonical_axes(M, tol=1e-6):
-    """Unit directions spanning the column space of M (3, r), object axes first where they lie in it."""
-    if M.shape[1] == 0:
-        return []
-    U, sv, _ = np.linalg.svd(M, full_matrices=False)
-    U = U[:, sv > 1e-9 * max(sv.max(initial=0.0), 1e-300)]
-    chosen = [e for e in (AXES["X"], AXES["Y"], AXES["Z"]) if np.linalg.norm(e - U @ (U.T @ e)) < tol]
-    rest = U
-    if chosen:
-        C = np.array(chosen).T
-        rest = U - C @ (C.T @ U)
-        u2, s2, _ = np.linalg.svd(rest, full_matrices=False)
-        rest = u2[:, s2 > 1e-6]
-    out = list(chosen)
-    if rest.shape[1] == 1:
-        out.append(rest[:, 0])
-    elif rest.shape[1] >= 2:       # prefer the projection of Z, then of X
-        for e in (AXES["Z"], AXES["X"], AXES["Y"]):
-            p = rest @ (rest.T @ e)
-            if np.linalg.norm(p) > 1e-6:
-                a = p / np.linalg.norm(p)
-                out.append(a)
-                rest = rest - np.outer(a, a) @ rest
-                u2, s2, _ = np.linalg.svd(rest, full_matrices=False)
-                rest = u2[:, s2 > 1e-6]
-                if rest.shape[1] == 1:
-                    out.append(rest[:, 0])
-                    break
-    return [_sign(a) for a in out]
-
-
-def _sign(a):
-    a = np.asarray(a, float) / np.linalg.norm(a)
-    return a if a[np.argmax(np.abs(a))] > 0 else -a
-
-
-def _fmt(v):
-    v = np.round(np.asarray(v, float), 2) + 0.0        # no "-0.00"
-    return f"({v[0]:.2f}, {v[1]:.2f}, {v[2]:.2f})"
-
-
-def _axis_words(a):
-    for name, e in AXES.items():
-        if abs(a @ e) > 1 - 1e-9:
-            return f"the object {name} axis"
-    return f"axis {_fmt(a)}"
-
-
-def _translation_words(a):
-    for name, e in AXES.items():
-        if abs(a @ e) > 1 - 1e-9:
-            return f"translation along {name}"
-    return f"translation along {_fmt(a)}"
-
-
-def _point_words(P):
-    return _fmt(P)
-
-
-def describe(null, origin):
-    """(free, fixed) words for a null space (7, k) of the tangent parametrisation about ``origin``.
-
-    Free directions: translations along object axes (or other directions);
-    a scale change (about a point when translations are fixed); rotations
-    about object axes or named axes (through a point when translations are
-    fixed).  Fixed: the complements (scale; rotations; translations).
-    """
-    k = null.shape[1]
-    free, fixed = [], []
-    c_t = _null_basis(null[:4]) if k else np.zeros((0, 0))
-    T = null @ c_t if k else np.zeros((7, 0))
-    trans = _canonical_axes(T[4:7]) if k else []
-    Tb = np.array(trans).T if trans else np.zeros((3, 0))
-
-    def drop_free_translation(dC):
-        return dC - Tb @ (Tb.T @ dC) if trans else dC
-
-    rem = null @ _complement(c_t, k) if k else np.zeros((7, 0))
-    c_s = _null_basis(rem[1:4]) if rem.shape[1] else np.zeros((0, 0))
-    scale_vec = None
-    if c_s.shape[1] == 1:
-        scale_vec = rem @ c_s[:, 0]
-        scale_vec = scale_vec / scale_vec[0]
-        dC = drop_free_translation(scale_vec[4:7])
-        free.append("scale" if len(trans) == 3 else f"scale about the point {_point_words(origin - dC)}")
-    rot = rem @ _complement(c_s, rem.shape[1]) if rem.shape[1] else np.zeros((7, 0))
-    axes = _canonical_axes(rot[1:4]) if rot.shape[1] else []
-    for a in axes:
-        y = np.linalg.lstsq(rot[1:4], a, rcond=None)[0]
-        vec = rot @ y
-        if scale_vec is not None:
-            vec = vec - vec[0] * scale_vec
-        dC = drop_free_translation(vec[4:7])
-        words = f"rotation about {_axis_words(a)}"
-        if len(trans) < 3:
-            words += f" through {_point_words(origin - np.cross(a, dC))}"
-            if abs(a @ dC) > 1e-6 * max(1.0, np.linalg.norm(dC)):
-                words += " (with a translation along it)"
-        free.append(words)
-    free += [_translation_words(a) for a in trans]
-    if scale_vec is None:
-        fixed.append("scale")
-    Ab = np.array(axes).T if axes else np.zeros((3, 0))
-    fixed += [f"rotation about {_axis_words(a)}" for a in _canonical_axes(_complement(Ab, 3))] if len(axes) < 3 else []
-    fixed += [_translation_words(a) for a in _canonical_axes(_complement(Tb, 3))] if len(trans) < 3 else []
-    return free, fixed
 
 
 @dataclass
@@ -296,7 +175,7 @@ def analyse(items, object_points, camera_stations=None, origin=None, sigma=None,
     null = np.linalg.qr(null)[0] if null.shape[1] else null
     fixed_fraction = 1.0 - np.sum(null_scaled ** 2, axis=1)
     determined = [p for p, f in zip(PARAMETERS, fixed_fraction) if f > 1 - (1e-9 if sigma is None else 1e-6)]
-    free, fixed = describe(null, O)
+    free, fixed = in_words(null_scaled, O, L)
     return Determinability(rank=rank, singular_values=sv, determined=determined, free=free, fixed=fixed,
                            null_space=null, fixed_fraction=np.clip(fixed_fraction, 0.0, 1.0), origin=O,
                            length_scale=L, conditions=len(F), jacobian=J)

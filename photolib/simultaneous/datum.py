@@ -44,13 +44,12 @@ import numpy as np
 from ..adjust.errors import AdjustmentError
 from ..adjust.terms import GlobalRows, Unknown, evaluate_term
 from ..generated import datum as _similarity
+from ..model.transformations import TRANSFORMATIONS, in_words
 
-__all__ = ["DatumError", "TRANSFORMATIONS", "DatumAnalysis", "datum_matrix", "analyse", "describe",
+__all__ = ["DatumError", "DatumAnalysis", "datum_matrix", "analyse",
     "InnerConstraints", "MinimalConstraints", "Hold", "hold_point", "hold_photo", "hold_distance",
     "describe_singular", "hold_rows", "unfixed", "WEAK_HOLD"]
 
-TRANSFORMATIONS = ("scale", "rotation about X", "rotation about Y", "rotation about Z",
-                   "translation along X", "translation along Y", "translation along Z")
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 STRICT = 1e-6                    # singular value (scaled rows) below which a transformation is free
 DECISIVE_GAP = 10.0              # fixed singular values this far above a loose tolerance: decisive
@@ -184,7 +183,7 @@ class DatumAnalysis:
         share = np.sum(self.free_basis ** 2, axis=1)
         self.status = {name: ("free" if s > 1 - 1e-6 else "fixed" if s < 1e-6 else f"partly free ({s:.2f})")
                        for name, s in zip(TRANSFORMATIONS, share)}
-        self.free = describe(self.free_basis, self.centre, self.size)
+        self.free = in_words(self.free_basis, self.centre, self.size)[0]
 
     @property
     def defect(self):
@@ -279,81 +278,6 @@ def _consistent(lt, parameters, residual, iterations=4):
     if not (np.all(np.isfinite(F)) and all(np.all(np.isfinite(J)) for J in Ju)):
         return lt.J
     return Ju
-
-
-def _rref(B, order):
-    """Reduced row echelon form of B^T (d x 7) with pivots tried in ``order``."""
-    A = B.T.copy()
-    d = A.shape[0]
-    row = 0
-    for col in order:
-        if row == d:
-            break
-        pivot = row + int(np.argmax(np.abs(A[row:, col])))
-        if abs(A[pivot, col]) < 1e-8:
-            continue
-        A[[row, pivot]] = A[[pivot, row]]
-        A[row] /= A[row, col]
-        for r in range(d):
-            if r != row:
-                A[r] -= A[r, col] * A[row]
-        row += 1
-    return A
-
-
-def describe(basis, centre=None, size=1.0):
-    """Words for each vector of a basis (7, d) of transformations (simplest combinations first).
-
-    Rotations are about axes through ``centre`` (the centroid of the datum
-    matrix); a rotation combined with a translation across its axis is a
-    rotation about a parallel axis through another point, described so.
-    """
-    if basis.shape[1] == 0:
-        return []
-    best = None
-    for order in ((4, 5, 6, 0, 3, 1, 2), (0, 3, 1, 2, 4, 5, 6)):
-        words = [_words(v, centre, size) for v in _rref(basis, order)]
-        simple = sum(" + " not in w for w in words)
-        if best is None or simple > best[0]:
-            best = (simple, words)
-    return best[1]
-
-
-def _vector_words(v, what):
-    v = v / np.linalg.norm(v)
-    names = {0: "X", 1: "Y", 2: "Z"}
-    big = np.flatnonzero(np.abs(v) > 1 - 1e-9)
-    if len(big):
-        return f"{what} {names[big[0]]}"
-    return f"{what} ({v[0]:.3f}, {v[1]:.3f}, {v[2]:.3f})"
-
-
-def _words(v, centre=None, size=1.0):
-    v = np.where(np.abs(v) < 1e-6 * np.abs(v).max(), 0.0, v)
-    v = v / np.abs(v).max()
-    nonzero = np.flatnonzero(v)
-    if len(nonzero) == 1:
-        return TRANSFORMATIONS[nonzero[0]]
-    rotation, translation = v[1:4], v[4:7]
-    if v[0] == 0 and not translation.any():
-        return _vector_words(rotation, "rotation about the axis")
-    if v[0] == 0 and not rotation.any():
-        return _vector_words(translation, "translation along")
-    if centre is not None and translation.any() and (v[0] == 0) != (not rotation.any()):
-        if v[0] == 0:
-            # displacement w x (X - c) + t with w = -rotation / L (the passive R of Eq. (1) turns
-            # points by minus its angles): a rotation about an axis through p when t is across w
-            w = -rotation / size
-            along = np.dot(translation, w) / np.dot(w, w)
-            if abs(along) * np.linalg.norm(w) < 1e-6 * np.linalg.norm(translation):
-                p = centre + np.cross(w, translation) / np.dot(w, w)
-                return (_vector_words(rotation, "rotation about the axis")
-                        + " through ({:.3f}, {:.3f}, {:.3f})".format(*p))
-        else:
-            # displacement (v0 / L) (X - c) + t: a scale change about p = c - L t / v0
-            p = centre - size * translation / v[0]
-            return "scale about ({:.3f}, {:.3f}, {:.3f})".format(*p)
-    return " + ".join(f"{c:.3f} {TRANSFORMATIONS[i]}" for i, c in zip(nonzero, v[nonzero]))
 
 
 # ----------------------------------------------------------------------------
@@ -486,7 +410,7 @@ class MinimalConstraints:
     @staticmethod
     def message(left, response, analysis):
         """Words for the free transformations the holds leave (and how weakly they fix them)."""
-        words = "; ".join(describe(left, analysis.centre, analysis.size))
+        words = "; ".join(in_words(left, analysis.centre, analysis.size)[0])
         weak = response[response > 1e-9]
         how = (f" (the holds fix it only weakly: they move by {weak.min():.1e} of the network's displacement, "
                f"less than {WEAK_HOLD}; hold a value that this transformation moves across, not along)"
@@ -535,9 +459,9 @@ def _inner_rows(lin, basis, label, points=None):
     check = np.einsum("nid,nie->de", GB, GB)
     s = np.linalg.svd(check, compute_uv=False)
     if s[-1] < 1e-10 * max(s[0], 1e-300):
+        free = "; ".join(in_words(basis, centre, size)[0])
         raise DatumError(f"the {len(sel)} points selected for the inner constraints cannot fix the free "
-                         f"transformations ({'; '.join(describe(basis))}): select at least three points "
-                         "that are not on one line")
+                         f"transformations ({free}): select at least three points that are not on one line")
     norm = np.sqrt(np.trace(check) / basis.shape[1])
     return [GlobalRows(basis.shape[1], [(Unknown("point", sel), np.swapaxes(GB, 1, 2) / norm)], label=label)]
 
@@ -572,7 +496,7 @@ def describe_singular(solution):
         fit = np.linalg.norm(Gp @ coef - photo_part.reshape(-1)) / np.linalg.norm(photo_part)
         if fit < 1e-3:
             return ("the datum is not fixed: the reduced normal equations are singular along "
-                    + "; ".join(describe(coef[:, None] / np.linalg.norm(coef))))
+                    + "; ".join(in_words(coef[:, None] / np.linalg.norm(coef), centre, size)[0]))
     involved = [P.name("photo", k) for k in np.flatnonzero(share > 0.05 * share.max())] if share.max() > 0 else []
     return ("the reduced normal equations are singular (condition "
             f"{solution.condition:.1e}); the weak direction involves photos {', '.join(map(repr, involved))}")

@@ -81,13 +81,14 @@ def test_ranks_do_not_depend_on_the_scene_seed(seed):
 
 def test_free_directions_in_words(table):
     assert table["one_vertical_line"]["free"] == [
-        "scale", "rotation about the object Z axis", "translation along X", "translation along Y",
-        "translation along Z"]
-    assert table["one_known_distance"]["free"][:3] == [f"rotation about the object {a} axis" for a in "XYZ"]
-    assert table["vertical_plane_parallel_to_XZ"]["free"][1] == "rotation about the object Y axis"
-    assert table["horizontal_angle_side_along_Y_apex_origin"]["free"] == ["scale about the point (0.00, 0.00, 0.00)"]
+        "scale", "rotation about Z", "translation along X", "translation along Y", "translation along Z"]
+    assert table["one_known_distance"]["free"][:3] == [f"rotation about {a}" for a in "XYZ"]
+    assert table["vertical_plane_parallel_to_XZ"]["free"][1] == "rotation about Y"
+    assert table["horizontal_angle_side_along_Y_apex_origin"]["free"] == ["scale about the point (0.000, 0.000, 0.000)"]
     assert table["one_full_control_point"]["free"][0].startswith("scale about the point")
-    assert table["two_full_control_points"]["free"][0].startswith("rotation about axis")
+    assert table["two_full_control_points"]["free"][0].startswith("rotation about the axis")
+    # X and Y free: the vertical axis of the free rotation may pass anywhere, no point is named
+    assert table["three_heights_and_base"]["free"] == ["rotation about Z", "translation along X", "translation along Y"]
     assert table["known_shape_with_dimensions"]["fixed"] == ["scale"]
 
 
@@ -118,19 +119,6 @@ def test_the_reference_point_is_the_control_point_centroid():
     m = case_scene("one_full_control_point", 0)
     assert np.allclose(d.origin, m.scene.object_points["T01"])
     assert d.determined == ["Cx", "Cy", "Cz"]          # with O at the point, translations are not mixed in
-
-
-def test_describe_canonical_words():
-    e = np.eye(7)
-    free, fixed = dt.describe(e[:, [4]], np.zeros(3))
-    assert free == ["translation along X"] and "translation along Y" in fixed and "scale" in fixed
-    free, fixed = dt.describe(e[:, [0, 3, 4, 5, 6]], np.zeros(3))
-    assert free == ["scale", "rotation about the object Z axis", "translation along X", "translation along Y",
-                    "translation along Z"]
-    assert fixed == ["rotation about the object X axis", "rotation about the object Y axis"]
-    axis = np.array([1.0, 1.0, 0.0]) / math.sqrt(2)
-    free, _ = dt.describe(np.r_[0.0, axis, 0, 0, 0][:, None], np.zeros(3))
-    assert free == ["rotation about axis (0.71, 0.71, 0.00) through (0.00, 0.00, 0.00)"]
 
 
 def test_analyse_accepts_items_directly():

@@ -129,9 +129,9 @@ def test_control_points_fix_translations_then_everything():
     a = analysis_with(one)
     assert a.defect == 4 and not free_set(a) & TRANSLATIONS
     held = MISSION.object_points[q[0]]
-    assert "scale about ({:.3f}, {:.3f}, {:.3f})".format(*held) in a.free
+    assert "scale about the point ({:.3f}, {:.3f}, {:.3f})".format(*held) in a.free
     for axis in "XYZ":                        # rotations about axes through the held point
-        words = next(w for w in a.free if w.startswith(f"rotation about the axis {axis} through"))
+        words = next(w for w in a.free if w.startswith(f"rotation about {axis} through"))
         p = np.array([float(v) for v in words.split("(")[1].rstrip(")").split(",")])
         across = [k for k in range(3) if k != "XYZ".index(axis)]
         np.testing.assert_allclose(p[across], held[across], atol=1e-3)
@@ -139,17 +139,6 @@ def test_control_points_fix_translations_then_everything():
     assert analysis_with(three).defect == 0
     r = Bundle.from_mission(MISSION, control=three, approximations="truth", sigma=5e-6).adjust(datum=None)
     assert r.datum_rows == 0
-
-
-def test_describe_in_words():
-    assert datum.describe(np.eye(7)[:, [0, 6]]) == ["translation along Z", "scale"]
-    v = np.zeros(7)
-    v[1:3] = [0.6, 0.8]
-    assert datum.describe(v[:, None]) == ["rotation about the axis (0.600, 0.800, 0.000)"]
-    v = np.zeros(7)
-    v[3], v[4] = 1.0, -2.0       # kappa (passive: turns points by -1 about Z) + translation along X
-    assert datum.describe(v[:, None], centre=np.zeros(3), size=1.0) == \
-        ["rotation about the axis Z through (0.000, 2.000, 0.000)"]
 
 
 # ---------------------------------------------------------------------------- fixing the datum
@@ -208,7 +197,7 @@ def test_photo_and_base_as_minimal_constraints():
 
 def test_minimal_constraints_that_leave_a_defect_are_named(noisy):
     m, b = noisy
-    with pytest.raises(datum.DatumError, match="leave the datum free: rotation about the axis Z through"):
+    with pytest.raises(datum.DatumError, match="leave the datum free: rotation about Z through"):
         b.adjust(datum=[datum.hold_point(m.point_ids[0])])
     with pytest.raises(datum.DatumError, match="scale"):
         Bundle.from_mission(m, control=False, approximations="truth").adjust(datum=[datum.hold_photo("P1")])
@@ -216,7 +205,7 @@ def test_minimal_constraints_that_leave_a_defect_are_named(noisy):
 
 def test_no_datum_with_a_defect_is_named(noisy):
     m, b = noisy
-    with pytest.raises(datum.DatumError, match="translation along X.*rotation about Z"):
+    with pytest.raises(datum.DatumError, match="rotation about Z.*translation along X"):
         b.adjust(datum=None)
 
 
@@ -256,7 +245,7 @@ def test_holds_that_leave_a_rotation_free_are_refused_before_solving(surface, mo
     calls = _count_solves(monkeypatch)
     for a in (approx, "truth"):                                         # exactly, and 7.5 mrad off the X axis
         b = Bundle.from_mission(m, control=control, approximations=a)
-        with pytest.raises(datum.DatumError, match="leave the datum free: rotation about the axis Z through"):
+        with pytest.raises(datum.DatumError, match="leave the datum free: rotation about Z through"):
             b.adjust(datum=holds)
     assert not calls                                                    # found by the datum check, no solve
 
@@ -266,7 +255,7 @@ def test_holds_checked_after_a_rough_start(surface):
     approx = _rough(m)
     approx["photos"]["P6"][4] = approx["photos"]["P1"][4]
     b = Bundle.from_mission(m, control=control, approximations=approx)
-    with pytest.raises(datum.DatumError, match="rotation about the axis Z"):
+    with pytest.raises(datum.DatumError, match="rotation about Z through"):
         b.adjust(datum=[datum.hold_point("P1"), datum.hold_point("P6", "X")])
     good = b.adjust(datum=[datum.hold_point("P1"), datum.hold_point("P6", "Y")])
     inner = b.adjust()
