@@ -191,6 +191,35 @@ def collinearity_increment_args(rng, n, attitude=None):
     return args
 
 
+def camera_args(rng, n, name, attitude=None):
+    """Brown (mm), OpenCV (pixels) and BAL (pixels) cameras with points in front, distortion of a real lens."""
+    if name.startswith("bal"):
+        rotation = rng.uniform(-0.6, 0.6, (n, 3)) if attitude is None else TINY * rng.normal(size=(n, 3))
+        camera = np.column_stack([rotation, rng.uniform(-1, 1, (n, 2)), rng.uniform(-12, -6, n),
+                                  rng.uniform(300, 900, n), rng.uniform(-0.3, 0.3, n), rng.uniform(-0.1, 0.1, n)])
+        point = rng.uniform(-3, 3, (n, 3))
+        args = {"camera": camera, "object_point": point, "image_point": rng.uniform(-300, 300, (n, 2))}
+        if name.endswith("increment"):
+            args["attitude"] = random_attitudes(rng, n) if attitude is None else attitude
+        return args
+    args = collinearity_increment_args(rng, n, attitude)
+    if name == "brown_collinearity":     # f = 50 mm, photo radius ~15 mm: k1 r^2 ~ 1e-2
+        args["camera"] = np.column_stack([rng.uniform(45, 55, n), rng.uniform(-0.2, 0.2, (n, 2)),
+                                          rng.uniform(-5e-5, 5e-5, n), rng.uniform(-1e-7, 1e-7, n),
+                                          rng.uniform(-1e-10, 1e-10, n), rng.uniform(-1e-5, 1e-5, (n, 2))])
+        args["photo_coordinates"] = rng.uniform(-15, 15, (n, 2))
+    else:                                # fx, fy ~ 1500 px, principal point near (960, 540)
+        args["camera"] = np.column_stack([rng.uniform(1400, 1600, (n, 2)), rng.uniform(900, 1000, n),
+                                          rng.uniform(500, 580, n), rng.uniform(-0.2, 0.2, n),
+                                          rng.uniform(-0.05, 0.05, n), rng.uniform(-1e-3, 1e-3, (n, 2)),
+                                          rng.uniform(-0.01, 0.01, n)])
+        args["pixel_coordinates"] = rng.uniform(0, 1900, (n, 2))
+    return args
+
+
+CAMERA_MODELS = ("brown_collinearity", "opencv_collinearity", "bal_projection", "bal_projection_increment")
+
+
 # Block defaults. Photo and similarity angles stay within +-0.6 rad, far from gimbal
 # lock; other blocks U(-5, 5); one-symbol observations positive; an attitude R0 of the
 # increment forms any rotation.
@@ -221,6 +250,8 @@ def well_conditioned(name, rng, n=N):
         args.update(collinearity_args(rng, n))
     if name == "collinearity_increment":
         args.update(collinearity_increment_args(rng, n))
+    if name in CAMERA_MODELS:
+        args.update(camera_args(rng, n, name))
     if name == "exterior_orientation_similarity_increment":   # keep R(dtheta) R0 R^T R0^T from gimbal lock
         args["exterior_orientation"][:, :3] = rng.uniform(-0.3, 0.3, (n, 3))
     if name in ("exterior_orientation_similarity",):
@@ -367,6 +398,15 @@ def _collinearity_increment_at_gimbal_lock(a, rng, n):
     a["exterior_orientation"][:, :3] = TINY * rng.normal(size=(n, 3))
 
 
+def _camera_at_gimbal_lock(a, rng, n):
+    """Camera models: R0 exactly at phi = pi/2, increments 1e-3 (BAL's angle-axis: |a| 1e-3, near its 0/0)."""
+    name = a["_name"]
+    opk = np.column_stack([rng.uniform(-np.pi, np.pi, n), np.full(n, np.pi / 2), rng.uniform(-np.pi, np.pi, n)])
+    a.update(camera_args(rng, n, name, np.array([rotation_opk(*e).reshape(9) for e in opk])))
+    if "exterior_orientation" in a:
+        a["exterior_orientation"][:, :3] = TINY * rng.normal(size=(n, 3))
+
+
 def _observed_exterior_near_gimbal_lock(a, rng, n):
     """R0 with phi 1e-3 from pi/2 (omega and kappa nearly undefined), observed angles 1e-3 from R0's."""
     opk = np.column_stack([rng.uniform(-3, 3, n), near(n, np.pi / 2), rng.uniform(-3, 3, n)])
@@ -394,6 +434,7 @@ DEGENERATE = {
        ("vertical_planes_level", "horizontal_plane_level", "vertical_line_level", "horizontal_lines_level")},
     "collinearity": _degenerate_collinearity,
     "collinearity_increment": _collinearity_increment_at_gimbal_lock,
+    **{name: _camera_at_gimbal_lock for name in CAMERA_MODELS},
     "observed_exterior_increment": _observed_exterior_near_gimbal_lock,
     "observed_exterior_attitude": _observed_exterior_near_gimbal_lock,
     "exterior_orientation_similarity_increment": _degenerate_exterior_similarity,

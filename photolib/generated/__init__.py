@@ -1,5 +1,6 @@
 """Generated numeric code (numpy only). Do not edit: run `python -m photolib codegen`."""
 from . import collinearity
+from . import cameras
 from . import distances
 from . import planes
 from . import lines
@@ -8,5 +9,5 @@ from . import shapes
 from . import sequential
 from . import datum
 
-FAMILIES = ('collinearity', 'distances', 'planes', 'lines', 'angles', 'shapes', 'sequential', 'datum',)
+FAMILIES = ('collinearity', 'cameras', 'distances', 'planes', 'lines', 'angles', 'shapes', 'sequential', 'datum',)
 SPECS = {name: spec for family in FAMILIES for name, spec in globals()[family].SPECS.items()}

@@ -4,11 +4,11 @@
 paper's order: the simultaneous system (Eq. (26)-(54)) then the sequential
 system (Eq. (1)-(25)).
 """
-from . import angles, collinearity, datum, distances, lines, planes, sequential, shapes
+from . import angles, cameras, collinearity, datum, distances, lines, planes, sequential, shapes
 from .core import KINDS, Block, Condition
 
 FAMILIES = {
-    "collinearity": collinearity, "distances": distances, "planes": planes,
+    "collinearity": collinearity, "cameras": cameras, "distances": distances, "planes": planes,
     "lines": lines, "angles": angles, "shapes": shapes, "sequential": sequential,
     "datum": datum,
 }

@@ -23,7 +23,8 @@ KINDS = {
 }
 
 ROLES = ("exterior_orientation", "camera_station", "object_point", "shape",
-         "orientation", "model_point", "observation", "constant")
+         "orientation", "model_point", "observation", "constant",
+         "camera")                 # a camera's interior orientation and distortion (cameras.py)
 
 
 @dataclass(frozen=True)
