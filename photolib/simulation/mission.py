@@ -48,6 +48,7 @@ from ..model.control import ControlItem
 from ..model.kinds import KIND_TABLE
 from ..model.rotation import opk_from_matrix
 from ..simultaneous.rays import project, rotation_matrices
+from .features import along_segment, angle_at, gnomon, on_circle, on_plane, on_sphere, vertical_face
 
 __all__ = ["FOCAL_LENGTH", "FRAME", "PRINCIPAL_POINT", "SIGMA_PHOTO", "PhotoTruth", "Observation",
     "Mission", "MissionArrays", "RelativeTruth", "simulate_mission", "ring_mission", "mission_arrays",
@@ -232,16 +233,15 @@ def _features(rng, origin, prefix, stations):
         pts[prefix + name] = np.asarray(xyz, dtype=float)
         return prefix + name
 
-    def distance(a, b):
-        return float(np.linalg.norm(pts[a] - pts[b]))
+    def add_all(name, points):
+        return [add(f"{name}_{i + 1}", xyz) for i, xyz in enumerate(points)]
 
     # gnomon: a vertical rod of known length, Eq. (39) with Eq. (30)
     gx, gy = ox - 1.0, oy - 1.5
-    gz = ground(gx, gy)
-    g = [add(f"gnomon_{r}", (gx, gy, gz + h)) for r, h in (("base", 0.02), ("mid", 0.27), ("top", 0.52))]
-    control.append(ControlItem("vertical_line", g, name=prefix + "gnomon vertical"))
-    control.append(ControlItem("distance", (g[0], g[2]), value=distance(g[0], g[2]), sigma=0.0005,
-                               name=prefix + "gnomon length"))
+    rod, items = gnomon([prefix + f"gnomon_{r}" for r in ("base", "mid", "top")], (gx, gy, ground(gx, gy)),
+                        (0.02, 0.27, 0.52), (prefix + "gnomon vertical", prefix + "gnomon length"), sigma=0.0005)
+    pts.update(rod)
+    control.extend(items)
     # lander: level deck (Eq. 35), an inclined strut (Eq. 44-45), a horizontal boom (Eq. 41-42)
     lx, ly, deck_z = ox + 1.5, oy + 2.0, 1.1
     angles = np.deg2rad([200, 240, 280, 320, 0, 40]) + rng.uniform(-0.05, 0.05, 6)
@@ -250,33 +250,28 @@ def _features(rng, origin, prefix, stations):
     top = np.array([lx + 0.9 * np.cos(np.deg2rad(250)), ly + 0.9 * np.sin(np.deg2rad(250)), deck_z - 0.15])
     foot = np.array([lx + 1.6 * np.cos(np.deg2rad(250)), ly + 1.6 * np.sin(np.deg2rad(250)), 0.0])
     foot[2] = ground(foot[0], foot[1]) + 0.05
-    strut = [add(f"strut_{i + 1}", top + t * (foot - top)) for i, t in enumerate((0.0, 0.45, 1.0))]
+    strut = add_all("strut", along_segment(top, foot, (0.0, 0.45, 1.0)))
     control.append(ControlItem("line", strut, name=prefix + "lander strut"))
     boom_dir = np.array([np.cos(np.deg2rad(20)), np.sin(np.deg2rad(20)), 0.0])
     boom = [add(f"boom_{i + 1}", (lx - 0.3, ly - 0.2, 1.6) + t * boom_dir) for i, t in enumerate((0.0, 0.35, 0.8))]
     control.append(ControlItem("horizontal_line", boom, name=prefix + "antenna boom"))
     # a known angle of the lander's design (Eq. 47): at the strut top between the foot and deck_1
     a, b, c = pts[strut[0]], pts[strut[2]], pts[deck[0]]
-    theta = float(np.arccos(np.dot(b - a, c - a) / np.linalg.norm(b - a) / np.linalg.norm(c - a)))
-    control.append(ControlItem("angle", (strut[0], strut[2], deck[0]), value=theta, sigma=0.001,
+    control.append(ControlItem("angle", (strut[0], strut[2], deck[0]), value=angle_at(a, b, c), sigma=0.001,
                                name=prefix + "strut angle"))
     # a vertical rock face (Eq. 33), facing the cameras
     rx, ry = ox + 3.0, oy - 0.5
     along = np.array([np.cos(np.deg2rad(120)), np.sin(np.deg2rad(120)), 0.0])
     base_z = ground(rx, ry)
-    rock = [add(f"rock_{i + 1}", (rx, ry, base_z) + s * along + np.array([0, 0, t]))
-            for i, (s, t) in enumerate(zip(rng.uniform(0.0, 1.2, 5), rng.uniform(0.1, 0.9, 5)))]
+    offsets = zip(rng.uniform(0.0, 1.2, 5), rng.uniform(0.1, 0.9, 5))          # along the trace, height
+    rock = add_all("rock", vertical_face((rx, ry), base_z, along, offsets))
     control.append(ControlItem("vertical_plane", rock, name=prefix + "rock face"))
     # an inclined slab (Eq. 37): normal tilted 35 degrees from the vertical
     sx, sy = ox - 2.6, oy + 1.6
     normal = np.array([np.sin(np.deg2rad(35)) * np.cos(np.deg2rad(-60)), np.sin(np.deg2rad(35)) * np.sin(np.deg2rad(-60)),
                        np.cos(np.deg2rad(35))])
-    e1 = np.cross(normal, [0.0, 0.0, 1.0])
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(normal, e1)
     centre = np.array([sx, sy, ground(sx, sy) + 0.4])
-    slab = [add(f"slab_{i + 1}", centre + u * e1 + v * e2)
-            for i, (u, v) in enumerate(rng.uniform(-0.5, 0.5, (5, 2)))]
+    slab = add_all("slab", on_plane(centre, normal, rng.uniform(-0.5, 0.5, (5, 2))))
     control.append(ControlItem("plane", slab, name=prefix + "inclined slab"))
     # two boulders (Eq. 50): one of known radius, one of unknown radius
     for tag, (bx, by, radius, n, known) in {"boulder": (ox + 0.5, oy - 0.5, 0.4, 8, True),
@@ -284,8 +279,7 @@ def _features(rng, origin, prefix, stations):
         centre = np.array([bx, by, ground(bx, by) + 0.8 * radius])
         azimuth = np.deg2rad(270) + rng.uniform(-1.2, 1.2, n)           # the side facing the cameras
         elevation = rng.uniform(0.0, 1.2, n)
-        ids = [add(f"{tag}_{i + 1}", centre + radius * np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)]))
-               for i, (a, e) in enumerate(zip(azimuth, elevation))]
+        ids = add_all(tag, on_sphere(centre, radius, azimuth, elevation))
         control.append(ControlItem("sphere", ids, value=radius if known else None, sigma=0.002 if known else None,
                                    name=prefix + (f"boulder r={radius} m" if known else "boulder of unknown radius")))
     # a crater rim (Eq. 53-54): a circle tilted 3 degrees, radius unknown
@@ -295,15 +289,14 @@ def _features(rng, origin, prefix, stations):
     e1 = np.array([np.cos(tilt), 0.0, -np.sin(tilt)])
     e2 = np.cross(normal, e1)
     centre = np.array([cx, cy, ground(cx + radius, cy) + 0.05])
-    rim = [add(f"rim_{i + 1}", centre + radius * (np.cos(a) * e1 + np.sin(a) * e2))
-           for i, a in enumerate(np.linspace(0, 2 * np.pi, 8, endpoint=False) + rng.uniform(-0.2, 0.2, 8))]
+    rim = add_all("rim", on_circle(centre, radius, e1, e2,
+                                   np.linspace(0, 2 * np.pi, 8, endpoint=False) + rng.uniform(-0.2, 0.2, 8)))
     control.append(ControlItem("circle", rim, name=prefix + "crater rim"))
     # three survey markers at equal height: a known horizontal angle at marker_1
     mz = 0.3
     m = [add(f"marker_{i + 1}", (ox + x, oy + y, mz)) for i, (x, y) in enumerate(((0.0, 0.8), (1.4, 0.5), (0.3, 2.0)))]
-    d2, d3 = pts[m[1]] - pts[m[0]], pts[m[2]] - pts[m[0]]
-    theta = float(np.arccos(np.dot(d2, d3) / np.linalg.norm(d2) / np.linalg.norm(d3)))
-    control.append(ControlItem("horizontal_angle", m, value=theta, sigma=0.0005, name=prefix + "marker angle"))
+    control.append(ControlItem("horizontal_angle", m, value=angle_at(*(pts[p] for p in m)), sigma=0.0005,
+                               name=prefix + "marker angle"))
     # a measured base between two camera stations (Eq. 27)
     (p1, c1), (p2, c2) = stations
     control.append(ControlItem("distance", (p1, p2), value=float(np.linalg.norm(c1 - c2)), sigma=0.001,

@@ -33,6 +33,7 @@ import numpy as np
 
 from ..model.control import EXACT_POINTS, MIN_POINTS, ControlItem
 from ..model.rotation import rotation_opk
+from .features import along_segment, angle_at, gnomon, on_circle, on_plane, on_sphere, unit, vertical_face
 
 __all__ = ["Scene", "StereoModel", "surface_scene", "stereo_model", "case_scene", "CASES",
     "random_similarity"]
@@ -122,11 +123,6 @@ def _ground(rng):
     return height
 
 
-def _unit(v):
-    v = np.asarray(v, dtype=float)
-    return v / np.linalg.norm(v)
-
-
 def _extra_fractions(line_points):
     """Fractions in (0, 1) of the points a line gets beyond its first three."""
     n = max(int(line_points) - 3, 0)
@@ -139,12 +135,9 @@ def _lander(points, control, features, line_points=3):
     points.update({k: np.array(v, float) for k, v in deck.items()})
     edges = {"deck_edge_x": ("D1", "D2", "D5"), "deck_edge_y": ("D1", "D4", "D7"), "deck_edge_back": ("D4", "D3", "D8")}
     for name, ids in edges.items():           # more points between the ends when line_points > 3
-        a, b = points[ids[0]], points[ids[1]]
-        extra = []
-        for j, t in enumerate(_extra_fractions(line_points), start=1):
-            pid = f"{name}_{j}"
-            points[pid] = a + t * (b - a)
-            extra.append(pid)
+        fractions = _extra_fractions(line_points)
+        extra = tuple(f"{name}_{j}" for j in range(1, len(fractions) + 1))
+        points.update(zip(extra, along_segment(points[ids[0]], points[ids[1]], fractions)))
         control[name] = ControlItem("horizontal_line", ids + tuple(extra), name=name)
     control["deck"] = ControlItem("horizontal_plane", ("D1", "D2", "D3", "D4", "D6", "D8"), name="deck")
     control["deck_corner"] = ControlItem("horizontal_angle", ("D1", "D2", "D4"), value=math.pi / 2,
@@ -175,14 +168,13 @@ def _lander(points, control, features, line_points=3):
         features[name]["parallel_to"] = "front_panel"
     control["panel_angle"] = ControlItem(
         "vertical_angle", ("F3", "F1", "F2"),
-        value=_angle_at(points["F3"], points["F1"], points["F2"]), name="panel_angle")
+        value=angle_at(points["F3"], points["F1"], points["F2"]), name="panel_angle")
     # a slanted strut from the deck edge to a foot pad: an inclined line
     top, foot = np.array([2.3, 0.5, -0.2]), np.array([3.1, 0.9, -1.1])
     ids = ("U1", "U2", "U3", "U4")
-    for pid, t in zip(ids, (0.0, 1.0, 0.35, 0.7)):
-        points[pid] = top + t * (foot - top)
+    points.update(zip(ids, along_segment(top, foot, (0.0, 1.0, 0.35, 0.7))))
     control["strut"] = ControlItem("line", ids, name="strut")
-    features["strut"] = {"direction": _unit(foot - top)}
+    features["strut"] = {"direction": unit(foot - top)}
     # the stereo pair on the mast, base along X
     cameras = {"camera_left": np.array([1.0 - BASE / 2, 1.0, 1.5]),
                "camera_right": np.array([1.0 + BASE / 2, 1.0, 1.5])}
@@ -190,19 +182,12 @@ def _lander(points, control, features, line_points=3):
     return cameras
 
 
-def _angle_at(apex, p2, p3):
-    a, b = np.asarray(p2) - apex, np.asarray(p3) - apex
-    return float(np.arccos(np.clip(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)), -1.0, 1.0)))
-
-
 def _rock_face(name, prefix, centre, azimuth, ground, points, control, features, n=6):
     """A vertical face: points spread along its horizontal trace and in height."""
     t = np.array([math.cos(azimuth), math.sin(azimuth), 0.0])
     uv = [(-1.2, 0.2), (1.2, 0.3), (0.1, 1.5), (-0.7, 1.0), (0.8, 1.1), (0.0, 0.6), (-1.0, 1.4), (1.0, 0.7)][:n]
     ids = tuple(f"{prefix}{k}" for k in range(1, n + 1))
-    for pid, (u, h) in zip(ids, uv):
-        xy = centre + u * t[:2]
-        points[pid] = np.array([xy[0], xy[1], ground(*centre) + h])
+    points.update(zip(ids, vertical_face(centre, ground(*centre), t, uv)))
     control[name] = ControlItem("vertical_plane", ids, name=name)
     features[name] = {"normal": np.array([-t[1], t[0], 0.0]), "azimuth": azimuth}
 
@@ -227,10 +212,9 @@ def surface_scene(seed=0, line_points=3):
     length = 0.5
     heights = (0.0, 0.3 * length, length) + tuple(length * t for t in _extra_fractions(line_points))
     ids = tuple(f"G{k}" for k in range(1, len(heights) + 1))      # base, low, top, then any further ones
-    for pid, h in zip(ids, heights):
-        points[pid] = np.array([g[0], g[1], ground(*g) + h])
-    control["gnomon"] = ControlItem("vertical_line", ids, name="gnomon")
-    control["gnomon_length"] = ControlItem("distance", ("G1", "G3"), value=length, name="gnomon_length")
+    rod, items = gnomon(ids, (g[0], g[1], ground(*g)), heights, ("gnomon", "gnomon_length"), length=length)
+    points.update(rod)
+    control.update((item.name, item) for item in items)
     # two rock faces at seeded, well separated azimuths, never along an axis
     a1 = math.radians(rng.uniform(20, 70))
     a2 = a1 + math.radians(rng.uniform(50, 110))
@@ -239,23 +223,19 @@ def surface_scene(seed=0, line_points=3):
     # an inclined slab
     tilt, az = math.radians(rng.uniform(25, 40)), rng.uniform(0, 2 * np.pi)
     normal = np.array([math.sin(tilt) * math.cos(az), math.sin(tilt) * math.sin(az), math.cos(tilt)])
-    e1 = _unit(np.cross(normal, [0.0, 0.0, 1.0]))
-    e2 = np.cross(normal, e1)
     centre = np.array([5.0, -5.0, ground(5.0, -5.0) + 0.5])
     uv = ((-1.0, -0.8), (1.0, -0.6), (0.1, 1.0), (-0.6, 0.5), (0.7, 0.4), (0.0, -0.1))
     ids = tuple(f"P{k}" for k in range(1, len(uv) + 1))
-    for pid, (u, v) in zip(ids, uv):
-        points[pid] = centre + u * e1 + v * e2
+    points.update(zip(ids, on_plane(centre, normal, uv)))
     control["slab"] = ControlItem("plane", ids, name="slab")
     features["slab"] = {"normal": normal}
     # a boulder: points on its upper, visible part
     radius = rng.uniform(0.4, 0.6)
     bc = np.array([-2.5, -4.5, ground(-2.5, -4.5) + 0.6 * radius])
     ids = tuple(f"K{k}" for k in range(1, 9))
-    for k, pid in enumerate(ids):
-        az = 2 * np.pi * k / 8 + 0.3
-        el = math.radians((60, 10, 35, -15, 50, 0, 25, -10)[k])
-        points[pid] = bc + radius * np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+    azimuths = [2 * np.pi * k / 8 + 0.3 for k in range(8)]
+    elevations = [math.radians(e) for e in (60, 10, 35, -15, 50, 0, 25, -10)]
+    points.update(zip(ids, on_sphere(bc, radius, azimuths, elevations)))
     control["boulder"] = ControlItem("sphere", ids, name="boulder")
     control["boulder_sized"] = ControlItem("sphere", ids, value=radius, name="boulder_sized")
     features["boulder"] = {"centre": bc, "radius": radius}
@@ -264,19 +244,18 @@ def surface_scene(seed=0, line_points=3):
     cc = np.array([-3.0, -9.0, ground(-3.0, -9.0) + 0.2])
     tilt, az = math.radians(rng.uniform(0, 3)), rng.uniform(0, 2 * np.pi)
     normal = np.array([math.sin(tilt) * math.cos(az), math.sin(tilt) * math.sin(az), math.cos(tilt)])
-    e1 = _unit(np.cross(normal, [1.0, 0.0, 0.0]))
+    e1 = unit(np.cross(normal, [1.0, 0.0, 0.0]))
     e2 = np.cross(normal, e1)
     ids = tuple(f"C{k}" for k in range(1, 9))
-    for k, pid in enumerate(ids):
-        t = 2 * np.pi * k / 8 + rng.uniform(-0.2, 0.2)
-        points[pid] = cc + rim_radius * (math.cos(t) * e1 + math.sin(t) * e2)
+    angles = [2 * np.pi * k / 8 + rng.uniform(-0.2, 0.2) for k in range(8)]
+    points.update(zip(ids, on_circle(cc, rim_radius, e1, e2, angles)))
     control["crater_rim"] = ControlItem("circle", ids, name="crater_rim")
     control["crater_rim_sized"] = ControlItem("circle", ids, value=rim_radius, name="crater_rim_sized")
     features["crater_rim"] = {"centre": cc, "radius": rim_radius, "normal": normal}
     # a known (general) angle between three terrain points
     control["terrain_angle"] = ControlItem(
         "angle", ("T01", "T02", "T03"),
-        value=_angle_at(points["T01"], points["T02"], points["T03"]), name="terrain_angle")
+        value=angle_at(points["T01"], points["T02"], points["T03"]), name="terrain_angle")
     return Scene(object_points=points, camera_stations=cameras, control=control,
                  features=features, seed=int(seed))
 
