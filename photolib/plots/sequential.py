@@ -7,8 +7,6 @@ photolib.sequential.determinability / photolib.sequential so notebooks can asser
 import numpy as np
 
 from ..model.geometry import PARAMETER_SYMBOLS, PARAMETERS
-from ..sequential.cases import solve_case
-from ..simulation.stereo import case_scene
 from .common import axes_or_new as _axes
 
 
@@ -40,47 +38,34 @@ def determinability_heatmap(rows, ax=None):
 
 
 def singular_values_plot(rows, ax=None, floor=1e-17, rtol=1e-8):
-    """Singular values of each case's whitened Jacobian (log scale); zeros drawn at ``floor``.
+    """Singular values of each case's whitened Jacobian (log scale), the free directions spread out.
 
-    Values below ``rtol`` times the largest are the free directions.
+    Values below ``rtol`` times the largest are the free directions. Their values are round-off (or exact
+    zeros), so they are drawn side by side across the grey band, one cross each, with their count, instead of
+    on top of one another at the floor (as ``book.bundle_chapters.plot_singular_values`` gives each its own
+    index): the number of free directions can be read off.
     """
     ax = _axes(ax, (7.5, 0.32 * len(rows) + 1.2))
+    band = (floor * 3, 1e-9)                   # where the free directions are drawn, inside the grey band
     for i, r in enumerate(rows):
-        sv = np.maximum(np.asarray(r["singular_values"], float), floor)
+        sv = np.asarray(r["singular_values"], float)
         top = max(sv.max(), 1.0)
         kept = sv > rtol * top
         ax.scatter(sv[kept], [i] * kept.sum(), color="tab:blue", s=18, zorder=3)
-        ax.scatter(sv[~kept], [i] * (~kept).sum(), color="tab:red", marker="x", s=18, zorder=3)
+        n_free = int((~kept).sum())
+        if n_free:
+            spread = np.geomspace(band[1], band[0], n_free) if n_free > 1 else [np.sqrt(band[0] * band[1])]
+            ax.scatter(spread, [i] * n_free, color="tab:red", marker="x", s=18, zorder=3)
+            ax.text(band[1] * 4, i, str(n_free), color="tab:red", fontsize=7, va="center", ha="left")
     ax.set_xscale("log")
     ax.set_yticks(range(len(rows)), [r["case"] for r in rows], fontsize=8)
     ax.invert_yaxis()
     ax.axvspan(floor / 3, 1e-8, color="0.92", zorder=0)
-    ax.text(1e-12, 1.0, "free directions (numerically zero)", fontsize=8, ha="center", va="bottom",
-            transform=ax.get_xaxis_transform())  # x in data units, y on top of the axes
+    ax.text(1e-12, 1.0, "free (numerically zero): one cross each", fontsize=8,
+            ha="center", va="bottom", transform=ax.get_xaxis_transform())  # x in data units, y on top of the axes
     ax.set_xlabel("singular value (per unit coordinate sigma, control-size units)")
     ax.grid(axis="x", alpha=0.3)
     return ax
-
-
-def redundancy_curves(cases, n_points, seed=0):
-    """{case: [(points per item, conditions, unknowns, redundancy), ...]} running each sequential case.
-
-    ``n_points`` are the requested points per item (photolib.simulation.stereo.case_scene);
-    an item never has fewer than its minimum, so repeated counts are dropped.
-    """
-    out = {}
-    for case in cases:
-        rows = []
-        for n in n_points:
-            model = case_scene(case, seed, n_points=n)
-            result = solve_case(case, model)
-            used = len(model.items[0].points)          # at least the item's minimum
-            if rows and rows[-1][0] == used:
-                continue
-            rows.append((used, result.conditions, len(result.parameters) + sum(
-                len(v) for v in result.shape_parameters.values()), result.redundancy))
-        out[case] = rows
-    return out
 
 
 def redundancy_plot(curves, ax=None):
