@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.photolib-installed
 
-.PHONY: tour test book-figures lab codegen benchmark clean-venv
+.PHONY: tour test book book-figures lab codegen benchmark clean-venv
 
 # `make test` and `make tour` must leave the working tree as they found it: `git status --porcelain`
 # after the run must equal the one before (a developer's own local changes are allowed, new ones
@@ -41,6 +41,11 @@ book-figures: $(STAMP)  ## re-execute every notebook in place and the tour, figu
 	PHOTOLIB_FIGURES_DIR=$(CURDIR)/figures MPLBACKEND=Agg $(PY) -m jupyter nbconvert --to notebook \
 	    --execute --inplace --ExecutePreprocessor.timeout=1200 notebooks/*.ipynb
 	MPLBACKEND=Agg $(PY) -m photolib tour --figures figures
+
+# The rendered book: every notebook with its stored outputs as HTML (figures embedded), an index
+# with the short and the full track, a glossary with the notation table and the references.
+book: $(STAMP)      ## render the book to a static site in build/book/ (index.html), readable offline
+	$(PY) -m photolib.book.site build/book
 
 lab: $(STAMP)       ## open the book
 	$(PY) -m jupyter lab notebooks
