@@ -94,8 +94,8 @@ MAY_IMPORT = {
     "simulation": ("model", "adjust", "sequential", "simultaneous"),
     "project": ("model", "adjust", "sequential", "simultaneous", "simulation"),
     "report": ("model", "adjust", "sequential", "simultaneous", "project", "plots"),
-    "plots": ("model", "adjust", "sequential", "simultaneous", "simulation"),
-    "book": ("model", "adjust", "sequential", "simultaneous", "simulation", "plots"),
+    "plots": ("model", "simultaneous"),            # they draw what the numerics computed: no solver, no simulator
+    "book": ("model", "adjust", "plots"),
 }
 
 
@@ -111,6 +111,65 @@ def test_imports_follow_the_layers(package):
             if parts[1] not in allowed:
                 bad.append(f"{path.relative_to(ROOT)}:{line} imports {t}")
     assert not bad, "\n".join(bad)
+
+
+# the numerics the book's helpers and the plots leave to the numeric packages: decompositions, solves,
+# least squares (numpy.linalg but the length of a vector to draw), random numbers (simulation), scipy
+DRAWING_LINALG = {"norm"}
+
+
+def _dotted_names(path):
+    """[(dotted name with the import aliases resolved, line)] of every attribute chain and imported name."""
+    tree = ast.parse(path.read_text())
+    alias = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            alias.update({a.asname or a.name.split(".")[0]: a.name if a.asname else a.name.split(".")[0]
+                          for a in node.names})
+        elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+            alias.update({a.asname or a.name: f"{node.module}.{a.name}" for a in node.names})
+    out = [(a.name if isinstance(node, ast.Import) else f"{node.module}.{a.name}", node.lineno)
+           for node in ast.walk(tree) if isinstance(node, ast.Import)
+           or isinstance(node, ast.ImportFrom) and node.module and not node.level for a in node.names]
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute):
+            parts, inner = [node.attr], node.value
+            while isinstance(inner, ast.Attribute):
+                parts.append(inner.attr)
+                inner = inner.value
+            if isinstance(inner, ast.Name) and inner.id in alias:
+                out.append((".".join([alias[inner.id]] + parts[::-1]), node.lineno))
+        elif isinstance(node, ast.Name) and node.id in alias:
+            out.append((alias[node.id], node.lineno))
+    return out
+
+
+def _numerics(name):
+    parts = name.split(".")
+    if parts[0] == "scipy" or parts[:2] == ["numpy", "random"]:
+        return True
+    return parts[:2] == ["numpy", "linalg"] and len(parts) > 2 and parts[2] not in DRAWING_LINALG
+
+
+@pytest.mark.parametrize("path", in_packages("book", "plots"), ids=lambda p: str(p.relative_to(LIBRARY)))
+def test_book_and_plots_only_draw(path):
+    """No decomposition, solve, least squares or random numbers in the book's helpers and the plots: the
+    numerics live in sequential/, simultaneous/, simulation/, adjust/ (and no simulator or solver is
+    imported: MAY_IMPORT)."""
+    bad = sorted({f"{path.relative_to(ROOT)}:{line} {name}" for name, line in _dotted_names(path) if _numerics(name)})
+    assert not bad, "\n".join(bad)
+
+
+def test_the_drawing_check_finds_numerics(tmp_path):
+    """The check above sees through the usual spellings (it would fail on the old book helpers)."""
+    sample = tmp_path / "sample.py"
+    sample.write_text("import numpy as np\nfrom numpy import linalg\nfrom numpy.linalg import lstsq as ls\n"
+                      "import scipy.optimize\n"
+                      "a = np.linalg.svd(x)\nb = linalg.qr(x)\nc = np.random.default_rng(0)\nd = np.linalg.norm(x)\n")
+    found = sorted({name for name, _ in _dotted_names(sample) if _numerics(name)})
+    assert {"numpy.linalg.lstsq", "numpy.linalg.qr", "numpy.linalg.svd", "numpy.random.default_rng",
+            "scipy.optimize"} <= set(found), found
+    assert not any(name.endswith("norm") for name in found), found
 
 
 def test_the_kernel_knows_no_control_kind():

@@ -10,6 +10,7 @@
 * :func:`minimum_norm_solve`: N dx = g, minimum norm over known free directions, with the errors
   naming the parameters the control does not determine;
 * :func:`independent_rows`: the conditions that do not repeat earlier ones.
+* :func:`numerical_rank`: the rank from the singular values, relative to the largest.
 
 Imports numpy and photolib.adjust.errors only.
 """
@@ -104,6 +105,12 @@ def minimum_norm_solve(N, g, nullity, names, context):
     Qs = (V[:, keep] / w[keep]) @ V[:, keep].T
     Q = Qs * Ds[:, None] * Ds[None, :]
     return Q @ g, Q, cond
+
+
+def numerical_rank(M, rtol=1e-8):
+    """The number of singular values of M above ``rtol`` times the largest (0 for a zero matrix)."""
+    s = np.linalg.svd(np.atleast_2d(np.asarray(M, dtype=float)), compute_uv=False)
+    return int(np.sum(s > rtol * s[0])) if s.size and s[0] > 0 else 0
 
 
 def independent_rows(A, variances, tol=1e-9):

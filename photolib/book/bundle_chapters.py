@@ -1,10 +1,9 @@
 """Helpers of the book chapters on the simultaneous system (notebooks 20-23).
 
 Plots (numpy and matplotlib only) that the chapters on the bundle without
-control, distances, planes and lines share, the best similarity between two
-point sets (to compare a free-network solution with the truth), and a small
-simulated network for scenes the surface mission does not hold (a tiny
-two-photo bundle, a line parallel to the YZ-plane, ...).
+control, distances, planes and lines share.  They draw only: the best
+similarity between two point sets is photolib.model.geometry.best_similarity,
+the small simulated networks photolib.simulation.networks.small_network.
 
 Every plot function draws on the axes given (or on new ones) and returns the
 axes; nothing here changes global matplotlib settings.  Figures are saved
@@ -13,83 +12,14 @@ with :func:`photolib.plots.common.save_figure`.
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..model.geometry import best_similarity, confidence_radius, error_ellipses
+from ..model.geometry import confidence_radius, error_ellipses
 from ..plots.common import BookError, axes_or_new as _axes, draw_ellipses
-from ..simulation.mission import FOCAL_LENGTH, FRAME, PRINCIPAL_POINT, SIGMA_PHOTO, look_at
-from ..simultaneous.bundle import Bundle
-from ..simultaneous.rays import project, rotation_matrices
 
-__all__ = ["FLOOR", "similarity_fit", "small_network", "plot_singular_values", "plot_defect_bars",
+__all__ = ["FLOOR", "plot_singular_values", "plot_defect_bars",
     "plot_datum_spectrum", "plot_plan_ellipses", "plot_redundancy_groups", "plot_bordered_spy",
     "plot_precision_curves"]
 
 FLOOR = 1e-18            # singular values below it (exact zeros) are drawn at it on log axes
-
-
-# ----------------------------------------------------------------------------
-# the best similarity X ~ s R x + t
-
-
-def similarity_fit(x, X, scale=True):
-    """The similarity (or, with ``scale=False``, the rigid motion) that takes x (n, 3) closest to X.
-
-    Least squares over all points (Umeyama's closed form): minimizes
-    sum |X_i - (s R x_i + t)|^2.  Returns a :class:`Similarity`.
-    """
-    x, X = np.asarray(x, dtype=float), np.asarray(X, dtype=float)
-    if x.shape != X.shape or x.ndim != 2 or x.shape[1] != 3 or len(x) < 3:
-        raise BookError(f"similarity_fit: needs two (n, 3) arrays of the same shape, n >= 3; got {x.shape}, {X.shape}")
-    if not (np.isfinite(x).all() and np.isfinite(X).all()):
-        raise BookError("similarity_fit: the points have non-finite coordinates")
-    return best_similarity(x, X, scale)
-
-
-# ----------------------------------------------------------------------------
-# a small simulated network
-
-
-def small_network(points, stations, target=None, sigma=SIGMA_PHOTO, seed=0, perturb=(1e-3, 1e-2),
-                  focal_length=FOCAL_LENGTH, principal_point=PRINCIPAL_POINT, frame=FRAME):
-    """A Bundle of convergent photos of ``points`` {id: (3,)} from ``stations`` (K, 3).
-
-    Every camera looks at ``target`` (default: the centroid of the points),
-    as :func:`photolib.simulation.mission.look_at` builds it; a point is observed where
-    it is in front of the camera and inside the frame, with Gaussian noise
-    ``sigma`` (seeded).  The approximations are the truth perturbed by
-    ``perturb`` = (radians, metres), seeded.  Returns (bundle, truth) with
-    truth = {"photos": {id: (6,)}, "points": {id: (3,)}}.
-    """
-    ids = list(points)
-    X = np.array([points[q] for q in ids], dtype=float).reshape(-1, 3)
-    stations = np.asarray(stations, dtype=float).reshape(-1, 3)
-    target = X.mean(axis=0) if target is None else np.asarray(target, dtype=float)
-    rng = np.random.default_rng(seed)
-    interior = np.array([focal_length, *principal_point], dtype=float)
-    exteriors = np.array([look_at(s, target) for s in stations])
-    photo_ids = [f"P{k + 1}" for k in range(len(stations))]
-    R = rotation_matrices(exteriors)
-    bundle = Bundle()
-    seen = np.zeros(len(ids), dtype=int)
-    rows = []
-    for k, (pid, ext) in enumerate(zip(photo_ids, exteriors)):
-        xy = project(ext, interior, X)
-        visible = ((X - ext[3:]) @ R[k, 2] < 0) & np.all(np.abs(xy) <= np.array(frame) / 2, axis=1)
-        seen += visible
-        rows.append((pid, np.flatnonzero(visible), xy))
-    lonely = [ids[j] for j in np.flatnonzero(seen < 2)]
-    if lonely:
-        raise BookError(f"small_network: points {lonely[:5]} are seen on fewer than two photos")
-    angle, length = perturb
-    for pid, ext in zip(photo_ids, exteriors):
-        approx = ext + rng.normal(0.0, [angle] * 3 + [length] * 3)
-        bundle.add_photo(pid, focal_length, principal_point, exterior=approx)
-    for q, x in zip(ids, X):
-        bundle.add_point(q, x + rng.normal(0.0, length, 3))
-    for pid, visible, xy in rows:
-        noisy = xy[visible] + sigma * rng.standard_normal((len(visible), 2))
-        bundle.add_observations([pid] * len(visible), [ids[j] for j in visible], noisy, sigma if sigma > 0 else 1e-6)
-    truth = {"photos": dict(zip(photo_ids, exteriors)), "points": dict(zip(ids, X))}
-    return bundle, truth
 
 
 # ----------------------------------------------------------------------------

@@ -13,6 +13,8 @@ A check never raises on a student's answer, whatever its type.
 """
 import numpy as np
 
+from ..adjust.linalg import numerical_rank
+
 CORRECT = "correct"
 NOT_ANSWERED = "not yet answered"
 
@@ -69,9 +71,7 @@ def check_count(name, answer, expected, hint=""):
 
 def check_rank(name, answer, matrix, rtol=1e-8, hint=""):
     """The rank of ``matrix`` (numerical, singular values above ``rtol`` times the largest)."""
-    s = np.linalg.svd(np.atleast_2d(np.asarray(matrix, dtype=float)), compute_uv=False)
-    rank = int(np.sum(s > rtol * s[0])) if s.size and s[0] > 0 else 0
-    return check_count(name, answer, rank, hint)
+    return check_count(name, answer, numerical_rank(matrix, rtol), hint)
 
 
 def _names(value):

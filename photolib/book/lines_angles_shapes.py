@@ -1,10 +1,9 @@
 """Helpers of the book chapters on lines, angles and shapes, and the determinability summary (notebooks 13-15).
 
-Plots (numpy and matplotlib only) and the two small subspace tools behind
-them: the fixed subspace of a control set (the row space of the whitened
-Jacobian of its conditions with respect to the seven parameters of Eq. (1),
-as :func:`photolib.sequential.determinability.analyse` returns it) and the gap between
-two such subspaces (the sine of their largest principal angle).
+Plots (numpy and matplotlib only); they draw only.  The subspace tools
+behind them, the fixed subspace of a control set and the gap between two
+subspaces, are photolib.sequential.determinability.fixed_subspace and
+subspace_gap.
 
 Every plot function draws on the axes given (or on new ones) and returns
 the axes; nothing here changes global matplotlib settings.  Figures are
@@ -20,46 +19,12 @@ from ..model.geometry import PARAMETER_SYMBOLS, PARAMETERS, fit_line
 from ..model.rotation import rotation_kappa
 from ..plots.common import BookError, axes_or_new as _axes
 
-__all__ = ["STATUS_COLOURS", "fixed_subspace", "subspace_gap", "plot_lines_scene",
+__all__ = ["STATUS_COLOURS", "plot_lines_scene",
     "plot_residuals", "plot_normalised_errors", "plot_fixed_rotations", "plot_single_rotation",
     "plot_azimuth_roots", "plot_apex_frame", "plot_error_bars_by_seed", "plot_redundancy_panels",
     "plot_status_grid", "plot_directions"]
 
 STATUS_COLOURS = {"determined": "#1f4e89", "conditional": "#9ecae1", "held": "#f4a259", "free": "#d9d9d9"}
-
-
-# --------------------------------------------------------------------------- subspaces
-
-def fixed_subspace(jacobian, rank):
-    """Orthonormal basis (7, rank) of the directions a control set fixes.
-
-    ``jacobian`` is the whitened, column-scaled Jacobian (m, 7) of the
-    conditions with respect to (ds, dω, dφ, dκ, dCx, dCy, dCz) (the
-    ``jacobian`` of a :class:`photolib.sequential.determinability.Determinability`);
-    its row space is the fixed subspace, the null space the free one.
-    """
-    J = np.asarray(jacobian, dtype=float)
-    if J.ndim != 2 or J.shape[1] != 7:
-        raise BookError(f"fixed_subspace: the Jacobian must have shape (m, 7), got {J.shape}")
-    if not 0 <= rank <= min(J.shape[0], 7):
-        raise BookError(f"fixed_subspace: rank {rank} impossible for a Jacobian of shape {J.shape}")
-    if rank == 0:
-        return np.zeros((7, 0))
-    return np.linalg.svd(J, full_matrices=True)[2][:rank].T
-
-
-def subspace_gap(A, B):
-    """Sine of the largest principal angle between the column spaces of A and B (0: the same space).
-
-    Subspaces of different dimension are 1 apart.
-    """
-    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
-    if A.shape[1] != B.shape[1]:
-        return 1.0
-    if A.shape[1] == 0:
-        return 0.0
-    Qa, Qb = np.linalg.qr(A)[0], np.linalg.qr(B)[0]
-    return float(np.linalg.norm(Qa - Qb @ (Qb.T @ Qa), 2))
 
 
 # --------------------------------------------------------------------------- scenes and residuals
@@ -384,7 +349,7 @@ def plot_redundancy_panels(curves, groups, formulas=None, axes=None):
     """Redundancy (conditions minus unknowns) against points per item, one panel per group of cases.
 
     ``curves``: {case: [(points, conditions, unknowns, redundancy), ...]}
-    (photolib.plots.sequential.redundancy_curves); ``groups``: {title:
+    (photolib.sequential.cases.redundancy_curves); ``groups``: {title:
     [case, ...]}; ``formulas``: optional {case: callable n -> redundancy}
     drawn as thin dashed lines over the range of n.
     """

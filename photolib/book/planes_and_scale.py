@@ -2,27 +2,22 @@
 
 Plots (numpy and matplotlib only) for the chapters on distances and scale
 (Eq. (2)-(4)), vertical planes (Eq. (5)-(17)) and horizontal and inclined
-planes (Eq. (18)-(19)), and one small scene helper, :func:`extend_plane`,
-that puts more points on a plane of a simulated scene (the scenes of
-:mod:`photolib.simulation.stereo` carry at most six points per plane; a redundancy
-curve wants more).
+planes (Eq. (18)-(19)); they draw only.  More points on a plane of a
+simulated scene (for a redundancy curve) come from
+photolib.simulation.stereo.extend_plane.
 
 Every plot function draws on the axes given (or on new ones) and returns
 the axes; nothing here changes global matplotlib settings.  Figures are
 saved with :func:`photolib.plots.common.save_figure`.
 """
-from dataclasses import replace
-
 from matplotlib import ticker
 import matplotlib.pyplot as plt
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 import numpy as np
 
-from ..model.geometry import principal_axes
 from ..plots.common import BookError, axes_or_new as _axes
 
-
-__all__ = ["DISTANCE_COLOURS", "distance_kind", "extend_plane", "plot_known_distances",
+__all__ = ["DISTANCE_COLOURS", "distance_kind", "plot_known_distances",
     "plot_scale_estimates", "plot_precision_curves", "plot_redundancy", "plot_point_residuals",
     "plot_z_scores", "plot_planes_3d", "plot_side_view", "plot_section"]
 
@@ -37,52 +32,6 @@ def distance_kind(item, camera_ids):
         raise BookError(f"{item.label}: not a distance")
     cameras = sum(p in camera_ids for p in item.points)
     return ("point-point", "camera-point", "camera-camera")[cameras]
-
-
-def _in_plane_basis(P):
-    """Centroid, two in-plane unit vectors and the unit normal of points P (n, 3) (SVD)."""
-    centre, sv, Vt = principal_axes(P)
-    if len(P) < 3 or sv[1] <= 1e-9 * sv[0]:
-        raise BookError("the points do not span a plane")
-    return centre, Vt[0], Vt[1], Vt[2]
-
-
-def extend_plane(scene, item, n_points, seed=0, prefix=None):
-    """A copy of ``scene`` with ``item`` grown to ``n_points`` points on its true plane.
-
-    The new points are seeded, spread uniformly over the rectangle that the
-    item's points span in their plane (for a vertical plane: along its trace
-    and in height), named ``<prefix>1, <prefix>2, ...`` (default: the item's
-    name and '+').  Returns ``(scene, item)``: the new Scene (the original is
-    unchanged; the new item also replaces the old one in ``scene.control``)
-    and the grown ControlItem.  Fewer points than the item has: the first
-    ``n_points`` are kept.
-    """
-    n_points = int(n_points)
-    if n_points < 3:
-        raise BookError(f"{item.label}: a plane needs at least 3 points, asked for {n_points}")
-    if n_points <= len(item.points):
-        grown = replace(item, points=item.points[:n_points])
-        return replace(scene, control={**scene.control, item.name: grown}), grown
-    P = np.array([scene.coordinates[p] for p in item.points], dtype=float)
-    centre, e1, e2, _ = _in_plane_basis(P)
-    if item.kind == "vertical_plane":              # in-plane axes: the horizontal trace and the vertical
-        normal = np.cross(e1, e2)
-        e1 = np.array([-normal[1], normal[0], 0.0]) / np.hypot(normal[0], normal[1])
-        e2 = np.array([0.0, 0.0, 1.0])
-    u, v = (P - centre) @ e1, (P - centre) @ e2
-    rng = np.random.default_rng(np.random.SeedSequence([1970, int(seed), n_points]))
-    extra = n_points - len(item.points)
-    uv = rng.uniform([u.min(), v.min()], [u.max(), v.max()], size=(extra, 2))
-    prefix = prefix or f"{item.name}+"
-    new = {f"{prefix}{k}": centre + a * e1 + b * e2 for k, (a, b) in enumerate(uv, start=1)}
-    clash = set(new) & set(scene.coordinates)
-    if clash:
-        raise BookError(f"{item.label}: new point ids {sorted(clash)} exist already (choose another prefix)")
-    grown = replace(item, points=item.points + tuple(new))
-    scene = replace(scene, object_points={**scene.object_points, **new},
-                    control={**scene.control, item.name: grown})
-    return scene, grown
 
 
 # --------------------------------------------------------------------------- distances and scale

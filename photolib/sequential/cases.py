@@ -48,13 +48,14 @@ import math
 import numpy as np
 
 from ..model import geometry
+from ..simulation.stereo import case_scene
 from .closed_forms import parallel_angles, trace_angles, _wrap
 from .lines_angles_shapes import (horizontal_angle_azimuth, horizontal_lines, inclined_line, known_angle,
                                   one_horizontal_line, shapes, vertical_lines)
 from .planes import (horizontal_planes, inclined_plane, one_vertical_plane, scale_from_distances,
                      vertical_plane_parallel, vertical_planes)
 
-__all__ = ["CASE_FUNCTIONS", "solve_case", "case_truth"]
+__all__ = ["CASE_FUNCTIONS", "solve_case", "case_truth", "redundancy_curves"]
 
 CASE_FUNCTIONS = {
     "one_known_distance": lambda m, items, **kw: scale_from_distances(m, items, **kw),
@@ -137,3 +138,24 @@ def case_truth(result, model):
             truth.update(Cx=C[0], Cy=C[1], Cz=C[2])
         return truth
     return {}
+
+
+def redundancy_curves(cases, n_points, seed=0):
+    """{case: [(points per item, conditions, unknowns, redundancy), ...]} running each sequential case.
+
+    ``n_points`` are the requested points per item (photolib.simulation.stereo.case_scene);
+    an item never has fewer than its minimum, so repeated counts are dropped.
+    """
+    out = {}
+    for case in cases:
+        rows = []
+        for n in n_points:
+            model = case_scene(case, seed, n_points=n)
+            result = solve_case(case, model)
+            used = len(model.items[0].points)          # at least the item's minimum
+            if rows and rows[-1][0] == used:
+                continue
+            rows.append((used, result.conditions, len(result.parameters) + sum(
+                len(v) for v in result.shape_parameters.values()), result.redundancy))
+        out[case] = rows
+    return out

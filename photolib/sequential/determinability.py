@@ -37,12 +37,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..adjust.dense import Chain, Observations, assemble, block_eigh, cofactor_of_conditions
+from ..adjust.errors import InputError
 from ..model.control import ControlError, ControlItem
 from ..model.geometry import PARAMETERS
 from ..model.transformations import in_words
 from .object_terms import build_conditions
 
-__all__ = ["Determinability", "analyse", "rank_analysis"]
+__all__ = ["Determinability", "analyse", "rank_analysis", "fixed_subspace", "subspace_gap"]
 
 
 
@@ -179,3 +180,35 @@ def analyse(items, object_points, camera_stations=None, origin=None, sigma=None,
     return Determinability(rank=rank, singular_values=sv, determined=determined, free=free, fixed=fixed,
                            null_space=null, fixed_fraction=np.clip(fixed_fraction, 0.0, 1.0), origin=O,
                            length_scale=L, conditions=len(F), jacobian=J)
+
+
+def fixed_subspace(jacobian, rank):
+    """Orthonormal basis (7, rank) of the directions a control set fixes.
+
+    ``jacobian`` is the whitened, column-scaled Jacobian (m, 7) of the
+    conditions with respect to (ds, dω, dφ, dκ, dCx, dCy, dCz) (the
+    ``jacobian`` of a :class:`photolib.sequential.determinability.Determinability`);
+    its row space is the fixed subspace, the null space the free one.
+    """
+    J = np.asarray(jacobian, dtype=float)
+    if J.ndim != 2 or J.shape[1] != 7:
+        raise InputError(f"fixed_subspace: the Jacobian must have shape (m, 7), got {J.shape}")
+    if not 0 <= rank <= min(J.shape[0], 7):
+        raise InputError(f"fixed_subspace: rank {rank} impossible for a Jacobian of shape {J.shape}")
+    if rank == 0:
+        return np.zeros((7, 0))
+    return np.linalg.svd(J, full_matrices=True)[2][:rank].T
+
+
+def subspace_gap(A, B):
+    """Sine of the largest principal angle between the column spaces of A and B (0: the same space).
+
+    Subspaces of different dimension are 1 apart.
+    """
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    if A.shape[1] != B.shape[1]:
+        return 1.0
+    if A.shape[1] == 0:
+        return 0.0
+    Qa, Qb = np.linalg.qr(A)[0], np.linalg.qr(B)[0]
+    return float(np.linalg.norm(Qa - Qb @ (Qb.T @ Qa), 2))

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..model.control import ControlItem
 from ..simulation.stereo import CASES, case_scene, surface_scene
-from .determinability import analyse
+from .determinability import analyse, subspace_gap
 
 __all__ = ["paper_cases", "analyse_case", "equivalences", "PAPER_CLAIMS", "format_table"]
 
@@ -64,15 +64,10 @@ def format_table(rows):
     return "\n".join(lines)
 
 
-def _same_null_space(a, b, tol=1e-6):
-    """Largest principal-angle sine between the null spaces of two analyses (0: identical)."""
-    if a.null_space.shape[1] != b.null_space.shape[1]:
-        return 1.0
-    if a.null_space.shape[1] == 0:
-        return 0.0
-    Qa = np.linalg.qr(a.null_space / np.r_[1, 1, 1, 1, [a.length_scale] * 3][:, None])[0]
-    Qb = np.linalg.qr(b.null_space / np.r_[1, 1, 1, 1, [a.length_scale] * 3][:, None])[0]
-    return float(np.linalg.norm(Qa - Qb @ (Qb.T @ Qa), 2))
+def _same_null_space(a, b):
+    """Largest principal-angle sine between the null spaces of two analyses (0: identical), unit-free."""
+    scale = np.r_[1, 1, 1, 1, [a.length_scale] * 3][:, None]
+    return subspace_gap(a.null_space / scale, b.null_space / scale)
 
 
 def _analysis(items, scene):

@@ -31,12 +31,13 @@ import math
 
 import numpy as np
 
-from ..model.control import EXACT_POINTS, MIN_POINTS, ControlItem
+from ..model.control import EXACT_POINTS, MIN_POINTS, ControlError, ControlItem
+from ..model.geometry import principal_axes
 from ..model.rotation import rotation_opk
 from .features import along_segment, angle_at, gnomon, on_circle, on_plane, on_sphere, unit, vertical_face
 
 __all__ = ["Scene", "StereoModel", "surface_scene", "stereo_model", "case_scene", "CASES",
-    "random_similarity"]
+    "random_similarity", "extend_plane"]
 
 DECK_HEIGHT = 1.2          # deck above the ground near the lander (m)
 BASE = 1.0                 # stereo base on the mast (m)
@@ -414,3 +415,51 @@ def case_scene(name, seed=0, noise_sigma=0.0, n_points=None):
     model = stereo_model(seed, noise_sigma, scene=scene, items=items)
     model.case = name
     return model
+
+
+# --------------------------------------------------------------------------- more points on a plane
+
+def _in_plane_basis(P):
+    """Centroid, two in-plane unit vectors and the unit normal of points P (n, 3) (SVD)."""
+    centre, sv, Vt = principal_axes(P)
+    if len(P) < 3 or sv[1] <= 1e-9 * sv[0]:
+        raise ControlError("the points do not span a plane")
+    return centre, Vt[0], Vt[1], Vt[2]
+
+
+def extend_plane(scene, item, n_points, seed=0, prefix=None):
+    """A copy of ``scene`` with ``item`` grown to ``n_points`` points on its true plane.
+
+    The new points are seeded, spread uniformly over the rectangle that the
+    item's points span in their plane (for a vertical plane: along its trace
+    and in height), named ``<prefix>1, <prefix>2, ...`` (default: the item's
+    name and '+').  Returns ``(scene, item)``: the new Scene (the original is
+    unchanged; the new item also replaces the old one in ``scene.control``)
+    and the grown ControlItem.  Fewer points than the item has: the first
+    ``n_points`` are kept.
+    """
+    n_points = int(n_points)
+    if n_points < 3:
+        raise ControlError(f"{item.label}: a plane needs at least 3 points, asked for {n_points}")
+    if n_points <= len(item.points):
+        grown = replace(item, points=item.points[:n_points])
+        return replace(scene, control={**scene.control, item.name: grown}), grown
+    P = np.array([scene.coordinates[p] for p in item.points], dtype=float)
+    centre, e1, e2, _ = _in_plane_basis(P)
+    if item.kind == "vertical_plane":              # in-plane axes: the horizontal trace and the vertical
+        normal = np.cross(e1, e2)
+        e1 = np.array([-normal[1], normal[0], 0.0]) / np.hypot(normal[0], normal[1])
+        e2 = np.array([0.0, 0.0, 1.0])
+    u, v = (P - centre) @ e1, (P - centre) @ e2
+    rng = np.random.default_rng(np.random.SeedSequence([1970, int(seed), n_points]))
+    extra = n_points - len(item.points)
+    uv = rng.uniform([u.min(), v.min()], [u.max(), v.max()], size=(extra, 2))
+    prefix = prefix or f"{item.name}+"
+    new = {f"{prefix}{k}": centre + a * e1 + b * e2 for k, (a, b) in enumerate(uv, start=1)}
+    clash = set(new) & set(scene.coordinates)
+    if clash:
+        raise ControlError(f"{item.label}: new point ids {sorted(clash)} exist already (choose another prefix)")
+    grown = replace(item, points=item.points + tuple(new))
+    scene = replace(scene, object_points={**scene.object_points, **new},
+                    control={**scene.control, item.name: grown})
+    return scene, grown

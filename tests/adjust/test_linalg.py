@@ -7,11 +7,11 @@ import pytest
 
 from photolib.adjust.errors import NotDeterminedError
 from photolib.adjust.linalg import (bordered_scale, equilibrated_condition, independent_rows, jacobi_conditions,
-                                    minimum_norm_solve, scaled_condition, scaled_inverse)
+                                    minimum_norm_solve, numerical_rank, scaled_condition, scaled_inverse)
 
 LIBRARY = Path(__file__).resolve().parents[2] / "photolib"
 HELPERS = ("bordered_scale", "equilibrated_condition", "scaled_condition", "scaled_inverse", "jacobi_conditions",
-           "minimum_norm_solve", "independent_rows")
+           "minimum_norm_solve", "independent_rows", "numerical_rank")
 
 
 def _bordered(rng):
@@ -74,3 +74,12 @@ def test_independent_rows_keep_a_new_direction_after_a_repeated_one(rng):
         rows += [base[k], rng.normal(size=k + 1) @ base[:k + 1]]
         expected += [True, False]
     assert independent_rows(np.array(rows), np.ones(6)).tolist() == expected
+
+
+def test_numerical_rank_is_relative_to_the_largest_singular_value():
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(6, 2)) @ rng.normal(size=(2, 5))
+    assert numerical_rank(A) == 2 and numerical_rank(1e-30 * A) == 2
+    assert numerical_rank(A + 1e-12 * rng.normal(size=A.shape)) == 2
+    assert numerical_rank(A + 1e-6 * rng.normal(size=A.shape)) == 5
+    assert numerical_rank(np.zeros((3, 3))) == 0 and numerical_rank([1.0, 2.0]) == 1

@@ -324,3 +324,12 @@ def test_levelling_at_any_attitude_including_phi_90(name):
         assert min(np.abs(level - truth).max(), np.abs(level + truth).max()) < 1e-9, (name, phi)
         if abs(abs(phi) - np.pi / 2) < 1e-12:
             assert any("phi = +-90" in note for note in r.notes)
+
+
+def test_redundancy_curves_count_conditions_minus_unknowns():
+    curves = cases.redundancy_curves(["one_horizontal_plane", "one_vertical_line"], (3, 4, 5))
+    for case, rows in curves.items():
+        assert [r[0] for r in rows] == sorted({r[0] for r in rows})          # repeated counts dropped
+        assert all(conditions - unknowns == redundancy for _, conditions, unknowns, redundancy in rows), case
+    plane = curves["one_horizontal_plane"]
+    assert [r[3] for r in plane] == [n - 3 for n, *_ in plane]            # Eq. (18): n - 1 conditions, omega, phi

@@ -168,3 +168,14 @@ def test_cli_text_table(capsys):
     assert main(["determinability", "--equivalences"]) == 0
     out = capsys.readouterr().out
     assert "one_vertical_plane" in out and "rank" in out and "CONTAINING" in out
+
+
+def test_fixed_subspaces_and_their_gap():
+    d, _ = paper.analyse_case("one_horizontal_plane", 0)
+    F = dt.fixed_subspace(d.jacobian, d.rank)
+    assert F.shape == (7, 2) and np.allclose(F.T @ F, np.eye(2), atol=1e-12)
+    assert dt.subspace_gap(F, F @ np.array([[0.6, -0.8], [0.8, 0.6]])) < 1e-12      # the same plane, another basis
+    e = np.eye(7)
+    assert abs(dt.subspace_gap(e[:, [1]], e[:, [2]]) - 1.0) < 1e-12 and dt.subspace_gap(e[:, [1]], e[:, [1, 2]]) == 1.0
+    with pytest.raises(dt.InputError, match="shape"):
+        dt.fixed_subspace(np.zeros((3, 6)), 1)

@@ -105,3 +105,16 @@ def test_case_scene_truncates_to_the_unique_case():
     assert len(m.items[0].points) == MIN_POINTS["vertical_line"]
     with pytest.raises(KeyError):
         simulate.case_scene("no_such_case")
+
+
+def test_extend_plane_puts_new_points_on_the_true_plane():
+    scene = simulate.surface_scene(0)
+    item = scene.control["rock_face_1"]
+    grown_scene, grown = simulate.extend_plane(scene, item, 12, seed=1)
+    assert len(grown.points) == 12 and grown.points[:len(item.points)] == item.points
+    assert grown_scene.control["rock_face_1"] is grown and scene.control["rock_face_1"] is item
+    n = scene.features["rock_face_1"]["normal"]
+    P = np.array([grown_scene.object_points[p] for p in grown.points])
+    np.testing.assert_allclose((P - P[0]) @ n, 0.0, atol=1e-12)
+    with pytest.raises(simulate.ControlError, match="rock_face_1.*at least 3"):
+        simulate.extend_plane(scene, item, 2)
