@@ -30,10 +30,14 @@ import numpy as np
 from .errors import ConstraintConflictError, SingularSystemError
 from .layout import Ref
 from .linalg import bordered_scale, equilibrated_condition, scaled_condition, scaled_inverse
+from .pcg import ReducedOperator, projected_pcg
 from .singularity import CONDITION_LIMIT, global_conflict, singular_group
 from .terms import SIZES, Unknown, matvec as _mv
 
-__all__ = ["ReducedSolution", "DenseSolution", "solve_reduced", "solve_dense"]
+__all__ = ["ITERATIVE_PHOTOS", "ReducedSolution", "DenseSolution", "solve_reduced", "solve_dense"]
+
+#: above this many photos the reduced camera system is solved by conjugate gradients (photolib.adjust.pcg)
+ITERATIVE_PHOTOS = 500
 
 class _ReducedSink:
     """Accumulates the bordered system in reduced form: S (photos and global rows), M_g, K_g, Kk_g."""
@@ -176,6 +180,20 @@ def _chunks(groups, d, w, budget=3_000_000):
         yield groups[start:start + per]
 
 
+def _slot_pair_blocks(L, e, K):
+    """Photo-pair blocks (flat, (P+1)^2 x 36) of sum_g K_a^T M_g^-1 K_b over the slot pairs a <= b of
+    each group, the pairs a == b at half weight: S_yy -= H + H^T (H these blocks as a matrix)."""
+    n, d, w = len(e.groups), e.d, e.w
+    a, b = np.triu_indices(w)
+    Kb, Xb = K.reshape(n, d, w, 6), e.X.reshape(n, d, w, 6)
+    blocks = Kb[:, :, a].transpose(0, 2, 3, 1) @ Xb[:, :, b].transpose(0, 2, 1, 3)     # (n, pairs, 6, 6)
+    blocks[:, a == b] *= 0.5
+    photo = L.slot_photo[e.groups, :w]
+    pair = photo[:, a] * (L.n_photos + 1) + photo[:, b]
+    return np.bincount((pair[:, :, None] * 36 + np.arange(36)).reshape(-1), blocks.reshape(-1),
+                       minlength=(L.n_photos + 1) ** 2 * 36)
+
+
 @dataclass
 class _Elimination:
     groups: np.ndarray            # group indices in this chunk
@@ -187,6 +205,7 @@ class _Elimination:
     t: np.ndarray                 # (n, d)      Minv b_g
     addr: np.ndarray              # (n, 6w) reduced addresses of the slots (dummy photo for padding)
     scale: np.ndarray             # (n, d)      the unit-free scaling of M_g (bordered_scale)
+    K: np.ndarray = None          # (n, d, 6w)  the coupling K_g, kept by the iterative solver only
 
 
 class ReducedSolution:
@@ -197,7 +216,7 @@ class ReducedSolution:
     for statistics.
     """
 
-    def __init__(self, lin, global_rows, describe_singular=None):
+    def __init__(self, lin, global_rows, describe_singular=None, iterative=None):
         self.lin, self.L = lin, lin.layout
         L = self.L
         self.nk = L.n_global + sum(g.n_rows for g in (global_rows or []))
@@ -217,21 +236,24 @@ class ReducedSolution:
         k_norm2 = np.sum((S_ky * y_scale[None, :]) ** 2, axis=1)
         self.rhs_global = bk.copy()                      # -F of the global rows (for messages)
         self.eliminations = []
+        self.iterative = self._choose_iterative(iterative, B)
+        coupling = np.zeros((L.n_photos + 1) ** 2 * 36)       # photo-pair blocks of sum K^T M^-1 K (a <= b)
         for d, w, groups in L.classes:
             for part in _chunks(groups, d, w):
                 e, K = self._eliminate(part, d, w, B)
                 idx = e.addr
                 Kt = np.swapaxes(K, 1, 2)
-                KtX = Kt @ e.X
-                flat = (idx[:, :, None] * self.ny + idx[:, None, :]).reshape(-1)
-                S_yy -= np.bincount(flat, KtX.reshape(-1), minlength=self.ny ** 2).reshape(self.ny, self.ny)
+                if self.iterative:                          # S is never formed: products S v (photolib.adjust.pcg)
+                    e.K = K
+                else:
+                    coupling += _slot_pair_blocks(L, e, K)
                 by -= np.bincount(idx.reshape(-1), _mv(Kt, e.t).reshape(-1),
                                   minlength=self.ny)
                 if self.nk:
                     Kk = self._Kk(part, d, B)
                     KtV = Kt @ e.V
-                    for k in range(self.nk):
-                        S_yk[:, k] -= np.bincount(idx.reshape(-1), KtV[:, :, k].reshape(-1), minlength=self.ny)
+                    flat = (idx[:, :, None] * self.nk + np.arange(self.nk)).reshape(-1)
+                    S_yk -= np.bincount(flat, KtV.reshape(-1), minlength=self.ny * self.nk).reshape(self.ny, self.nk)
                     S_kk -= np.einsum("ndk,ndl->kl", Kk, e.V, optimize=True)
                     observed = np.diagonal(B["M"][L.m_off[part][:, None] + np.arange(d * d)[None, :]]
                                            .reshape(len(part), d, d), axis1=1, axis2=2) > 0
@@ -239,15 +261,20 @@ class ReducedSolution:
                     bk -= np.einsum("ndk,nd->k", Kk, e.t)
                 self.eliminations.append(e)
         keep = np.r_[0:6 * L.n_photos, self.ny:n]          # drop the dummy photo
-        full = np.block([[S_yy, S_yk], [S_yk.T, S_kk]])
         self.keep = keep
+        self.global_rows = global_rows or []
+        if self.iterative:
+            self._solve_iterative(S_yy, S_yk, S_kk, by, bk)
+            return
+        half = coupling.reshape(L.n_photos + 1, L.n_photos + 1, 6, 6).transpose(0, 2, 1, 3).reshape(self.ny, self.ny)
+        S_yy -= half + half.T
+        full = np.block([[S_yy, S_yk], [S_yk.T, S_kk]])
         self.S = full[np.ix_(keep, keep)]
         self.b = np.concatenate([by, bk])[keep]
         # the global rows to unit norm over the scaled unknowns, as in bordered_scale of the whole system
         k_scale = np.where(k_norm2 > 0, 1.0 / np.sqrt(np.where(k_norm2 > 0, k_norm2, 1.0)), 1.0)
         scale = np.concatenate([np.where(y_scale > 0, y_scale, 1.0), k_scale])[keep]
         self.scale = scale
-        self.global_rows = global_rows or []
         self.condition = float(scaled_condition(self.S, scale))
         if not np.isfinite(self.condition) or self.condition > CONDITION_LIMIT:
             message = describe_singular(self) if describe_singular else ""
@@ -260,6 +287,32 @@ class ReducedSolution:
         self.r = np.zeros(n)
         self.r[keep] = r
         self.dy = self.r[:6 * L.n_photos].reshape(-1, 6)
+        self.k_global = self.r[self.ny:]
+        self._back_substitute()
+        self._Sinv = None
+        self._Qzz = self._Qzy = None
+
+    def _choose_iterative(self, iterative, B):
+        """Conjugate gradients above ITERATIVE_PHOTOS photos (or when asked), when no global row is on a group."""
+        on_groups = bool(np.any(B["Kk"]))
+        if iterative and on_groups:
+            raise ValueError("the iterative reduced solve needs global constraint rows on photos only; this network "
+                             "has global rows on points or shapes (inner constraints?): use the dense reduced solve")
+        if iterative is None:
+            return self.L.n_photos > ITERATIVE_PHOTOS and not on_groups
+        return bool(iterative)
+
+    def _solve_iterative(self, N_yy, S_yk, S_kk, by, bk):
+        """The photo corrections and global multipliers by projected PCG (photolib.adjust.pcg); S is not formed,
+        so its condition is not known (nan) and blocks of its inverse are not available."""
+        L, ny = self.L, 6 * self.L.n_photos
+        operator = ReducedOperator(N_yy[:ny, :ny], self.eliminations, L.n_photos)
+        y, k, self.pcg_iterations = projected_pcg(operator.matvec, operator.diagonal_blocks(), S_yk[:ny].T,
+                                                  by[:ny], bk)
+        self.S, self.b, self.scale, self.condition = None, None, None, float("nan")
+        self.r = np.zeros(self.ny + self.nk)
+        self.r[:ny], self.r[self.ny:] = y, k
+        self.dy = self.r[:ny].reshape(-1, 6)
         self.k_global = self.r[self.ny:]
         self._back_substitute()
         self._Sinv = None
@@ -332,6 +385,10 @@ class ReducedSolution:
     @property
     def Sinv(self):
         """Inverse of the reduced matrix, with zero rows for the dummy photo (full reduced addresses)."""
+        if self.iterative:
+            raise ValueError(f"blocks of the cofactor matrix need the inverse of the reduced camera system, which "
+                             f"the iterative solve of {self.L.n_photos} photos does not form (above "
+                             f"ITERATIVE_PHOTOS = {ITERATIVE_PHOTOS} photos): statistics are not available")
         if self._Sinv is None:
             n = self.ny + self.nk
             inv = np.zeros((n, n))
