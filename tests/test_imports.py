@@ -83,3 +83,21 @@ def test_sympy_is_available_for_the_derivation(run_python):
     result = _run(run_python, "import sys, json, sympy\n"
                               f"print(json.dumps({SYMPY_LOADED}))")
     assert "sympy" in result
+
+
+ADJUST_WITHOUT_FIGURES = """
+import json, sys
+from photolib import cli
+code = cli.main(["adjust", sys.argv[1], "--out", sys.argv[2], "--quiet"])
+print(json.dumps({"code": code, "loaded": sorted(m for m in sys.modules
+                                                 if m.split(".")[0] in ("matplotlib", "sympy", "scipy"))}))
+"""
+
+
+def test_adjust_without_figures_imports_neither_matplotlib_nor_sympy(run_python, tmp_path):
+    """The adjust path stays light (matplotlib alone takes 0.25 s to import): only --figures loads it."""
+    out = run_python("-c", ADJUST_WITHOUT_FIGURES, "examples/surface.json", str(tmp_path / "result.json"))
+    assert out.returncode == 0, out.stderr
+    checks = json.loads(out.stdout.strip().splitlines()[-1])
+    assert checks == {"code": 0, "loaded": []}
+    assert json.loads((tmp_path / "result.json").read_text())["format"] == "photolib-result"

@@ -22,7 +22,7 @@ from ..project.checks import ProjectError
 from ..project.convert import bundle_datum, to_bundle
 from ..project.files import format_json, read_project
 from ..project.outputs import OutputError, plan_outputs, write_planned
-from ..report.bundle import bundle_report, bundle_result_dict, stalled
+from ..report.bundle import bundle_report, bundle_result_sections, stalled
 
 HELP = "adjust a project file (bundle with relative control); report, --out JSON, --figures"
 
@@ -216,8 +216,13 @@ def needs_approximations(project):
     return any(p.exterior is None for p in project.photos) or any(q.approximate is None for q in project.points)
 
 
-def run(args):
+def _bundle_figures(project, result):
+    """The ``--figures`` PNGs; matplotlib is imported only when they are asked for (0.25 s)."""
     from ..report.figures import bundle_figures
+    return bundle_figures(project, result)
+
+
+def run(args):
     source = args.project
 
     def describe(project):
@@ -247,8 +252,8 @@ def run(args):
 
     def outputs_of(project, solved):
         result, start_report = solved
-        return (bundle_report(project, result, start=start_report), lambda: bundle_result_dict(project, result),
-                lambda: bundle_figures(project, result))
+        return (bundle_report(project, result, start=start_report), lambda: bundle_result_sections(project, result),
+                lambda: _bundle_figures(project, result))
 
     return run_file(args, source, read_project, "the adjustment", describe, solve, outputs_of)
 

@@ -34,8 +34,13 @@ def orient(model):
     return absolute_orientation(stereo_of(model), model.control, sigma=model.sigma, up=model.options.get("up"))
 
 
-def run(args):
+def _orientation_figures(model, result):
+    """The ``--figures`` PNGs; matplotlib is imported only when they are asked for."""
     from ..report.figures import orientation_figures
+    return orientation_figures(model, result)
+
+
+def run(args):
     source = args.model
 
     def describe(model):
@@ -49,6 +54,6 @@ def run(args):
 
     def outputs_of(model, result):
         return (orientation_report(model, result), lambda: orientation_result_dict(model, result),
-                lambda: orientation_figures(model, result))
+                lambda: _orientation_figures(model, result))
 
     return run_file(args, source, read_model, "the absolute orientation", describe, solve, outputs_of)

@@ -24,8 +24,11 @@ import os
 from pathlib import Path
 import stat
 
+import numpy as np
+
 from .checks import ProjectError
 from .format import MODEL_FORMAT
+from .json_rows import JsonTable
 from .outputs import plan_outputs, write_planned
 from .validate import validate_model, validate_project
 
@@ -88,8 +91,15 @@ def _parse_int(text):
     return int(text) if len(text.lstrip("-")) <= MAX_INTEGER_DIGITS else float(text)
 
 
-def _nesting_depth(value):
-    """The depth of nested lists and objects of parsed JSON, without recursion."""
+def _nesting_depth(value, text=None):
+    """The depth of nested lists and objects of parsed JSON, without recursion.
+
+    From ``text``, the JSON it was parsed from, when it has no backslash (so
+    every quote opens or closes a string): its brackets outside strings, counted
+    with numpy a block at a time.
+    """
+    if text is not None and "\\" not in text:
+        return _text_depth(text.encode("utf-8"))
     if not isinstance(value, (list, dict)):
         return 0
     deepest, stack = 1, [(value, 1)]
@@ -101,6 +111,24 @@ def _nesting_depth(value):
         for child in (item.values() if isinstance(item, dict) else item):
             if isinstance(child, (list, dict)):
                 stack.append((child, depth + 1))
+    return deepest
+
+
+def _text_depth(data, block=1 << 22):
+    """The deepest bracket of JSON bytes ``data`` without backslashes (see :func:`_nesting_depth`)."""
+    deepest = depth = 0
+    in_string = False
+    for start in range(0, len(data), block):
+        chunk = np.frombuffer(data, dtype=np.uint8, count=min(block, len(data) - start), offset=start)
+        marks = np.flatnonzero((chunk == 34) | (chunk == 91) | (chunk == 93) | (chunk == 123) | (chunk == 125))
+        chars = chunk[marks]
+        quotes = np.cumsum(chars == 34) + in_string         # quotes so far (odd: inside a string)
+        outside = (quotes % 2 == 0) & (chars != 34)
+        steps = np.where((chars[outside] == 91) | (chars[outside] == 123), 1, -1)
+        levels = depth + np.cumsum(steps)
+        deepest = max(deepest, int(levels.max(initial=depth)))
+        depth = int(levels[-1]) if len(levels) else depth
+        in_string = bool(quotes[-1] % 2) if len(quotes) else in_string
     return deepest
 
 
@@ -125,7 +153,7 @@ def load_json(path):
         raise ProjectError(path, [too_deep]) from None
     except (ValueError, MemoryError) as exc:
         raise ProjectError(path, [f"{path}: cannot parse the JSON: {type(exc).__name__}: {str(exc)[:200]}"]) from None
-    if _nesting_depth(data) > MAX_NESTING:
+    if _nesting_depth(data, text) > MAX_NESTING:
         raise ProjectError(path, [too_deep])
     return data
 
@@ -135,12 +163,15 @@ class _DuplicateKey(ValueError):
 
 
 def _no_duplicate_keys(pairs):
-    out = {}
-    for key, value in pairs:
-        if key in out:
+    out = dict(pairs)
+    if len(out) == len(pairs):
+        return out
+    seen = set()
+    for key, _ in pairs:
+        if key in seen:
             near = json.dumps(dict(pairs[:4]), ensure_ascii=True, default=str)[:80] if len(pairs) < 10_000 else ""
             raise _DuplicateKey(f"field {key!r} appears twice in the same object" + (f" (near {near})" if near else ""))
-        out[key] = value
+        seen.add(key)
     return out
 
 
@@ -171,14 +202,19 @@ def format_json(data):
     """JSON text of a dict, one line per top-level field and per entry of a list section.
 
     Small and readable (one photo, point or measurement per line) and still
-    plain JSON; NaN and infinity are refused (ValueError).
+    plain JSON; NaN and infinity are refused (ValueError).  A section held
+    as a :class:`photolib.project.json_rows.JsonTable` is written from its
+    columns in one pass, with the same text as the list of its dicts.
     """
     def one(value):
         return json.dumps(value, allow_nan=False, ensure_ascii=False)
 
     lines = []
     for key, value in data.items():
-        if isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+        if isinstance(value, JsonTable):
+            rows = value.lines()
+            lines.append(f" {one(key)}: [\n  " + ",\n  ".join(rows) + "\n ]" if rows else f" {one(key)}: []")
+        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
             body = ",\n".join(f"  {one(v)}" for v in value)
             lines.append(f" {one(key)}: [\n{body}\n ]")
         else:

@@ -8,6 +8,9 @@ units and radians).  They collect every problem and raise them together as
 one :class:`ProjectError`, each line naming the file, the item (by position
 and id) and what is wrong.
 """
+from collections import Counter
+
+from . import bulk
 from .checks import (Errors, id_field, id_problem, is_number, _label, number_field, object_list, quote, short,
                      sigma_field, text_field, type_name, unknown_fields, vector_field)
 from .control_fields import BAD, control_items, _point_control
@@ -263,6 +266,9 @@ def _hold(errors, where, hold, photo_ids, point_ids):
 
 
 def _photo_coordinates(errors, data, units, photo_ids, point_ids, options):
+    valid = bulk.photo_coordinates(data.get("photo_coordinates"), units.photo_to_m, photo_ids, point_ids)
+    if valid is not None:                      # the common case, checked as columns (photolib.project.bulk)
+        return valid, [(o.photo, o.point) for o in valid]
     out, seen, links = [], {}, []
     default_sigma = options.get("photo_coordinate_sigma")
     for i, raw in object_list(errors, data, "photo_coordinates"):
@@ -305,21 +311,21 @@ def _coverage(errors, photo_ids, point_ids, links, fully_controlled=()):
     are known, whatever else is wrong with them (so one bad number does not
     cascade into coverage errors).
     """
-    photos_of = {p: set() for p in point_ids}
-    points_on = {p: set() for p in photo_ids}
-    for photo, point in links:
-        photos_of[point].add(photo)
-        points_on[photo].add(point)
+    links = set(links)
+    photos_of = Counter(point for _, point in links)        # the number of photos each point is on
+    points_on = Counter(photo for photo, _ in links)
+    photo_of = None
     for pid, i in point_ids.items():
         where = f"points[{i}] (id {quote(pid, 40)})"
-        seen_on = sorted(photos_of[pid])
-        if not seen_on:
+        n = photos_of[pid]
+        if not n:
             errors.add(where, "a point on no photo: it has no photo_coordinates")
-        elif len(seen_on) == 1 and pid not in fully_controlled:
-            errors.add(where, f"observed on one photo only ({quote(seen_on[0])}); an object point needs at least "
+        elif n == 1 and pid not in fully_controlled:
+            photo_of = photo_of or {point: photo for photo, point in links}
+            errors.add(where, f"observed on one photo only ({quote(photo_of[pid])}); an object point needs at least "
                        "two (or all three control coordinates)")
     for pid, i in photo_ids.items():
-        n = len(points_on[pid])
+        n = points_on[pid]
         if n < 3:
             errors.add(f"photos[{i}] (id {quote(pid, 40)})", f"has {n} photo coordinate{'s' if n != 1 else ''}; "
                        "at least 3 points are needed to fix its exterior orientation")

@@ -5,9 +5,10 @@ import math
 import numpy as np
 
 from ..simultaneous.datum import MinimalConstraints
-from .document import Display, Report, format_value
+from ..project.json_rows import JsonTable
+from .document import Display, Report, format_value, format_values, numeric_alignment
 
-__all__ = ["bundle_report"]
+__all__ = ["bundle_report", "bundle_result_dict", "bundle_result_sections"]
 
 
 def observation_unit(condition, component):
@@ -335,13 +336,14 @@ def _shapes_section(report, result, show):
 
 def _points_section(report, result, show):
     report.heading("Object points")
-    covariances = result.point_covariances()
-    rows = []
-    for j, (pid, X) in enumerate(result.points.items()):
-        s = np.sqrt(np.clip(np.diagonal(covariances[j]), 0.0, None))
-        rows.append([pid] + [format_value(show.length(v)) for v in X] + [format_value(show.length(v), 2) for v in s])
+    to_m = show.units.to_m
+    sigma = np.sqrt(np.clip(np.diagonal(result.point_covariances(), axis1=1, axis2=2), 0.0, None)) / to_m
+    X = np.asarray(result.parameters.points, dtype=float).reshape(-1, 3) / to_m
+    ids = [str(pid) for pid in result.points]
+    columns = [format_values(X[:, k]) for k in range(3)] + [format_values(sigma[:, k], 2) for k in range(3)]
     u = show.units.length
-    report.table(["point", f"X ({u})", f"Y ({u})", f"Z ({u})", "sX", "sY", "sZ"], rows)
+    report.table(["point", f"X ({u})", f"Y ({u})", f"Z ({u})", "sX", "sY", "sZ"],
+                 [list(row) for row in zip(ids, *columns)], align=[numeric_alignment(ids)] + ["r"] * 6)
 
 
 def _finite_or_none(value):
@@ -351,6 +353,16 @@ def _finite_or_none(value):
 
 def bundle_result_dict(project, result):
     """The ``photolib-result`` dict of a bundle adjustment (see docs/project-format.md)."""
+    return {key: value.dicts() if isinstance(value, JsonTable) else value
+            for key, value in bundle_result_sections(project, result).items()}
+
+
+def bundle_result_sections(project, result):
+    """The ``photolib-result`` dict with its points and photo coordinates as columns (JsonTable).
+
+    What ``--out`` writes (photolib.project.files.format_json encodes the
+    columns in one pass); :func:`bundle_result_dict` is the same as plain dicts.
+    """
     show = Display(project.units)
     st = result.statistics
     test = st.variance
@@ -384,12 +396,7 @@ def bundle_result_dict(project, result):
             photo["gimbal_lock"] = True
             photo["rotation_matrix"] = [[float(v) for v in row] for row in result.rotations[pid]]
         out["photos"].append(photo)
-    point_cov = result.point_covariances()
-    out["points"] = []
-    for j, (pid, X) in enumerate(result.points.items()):
-        s = np.sqrt(np.clip(np.diagonal(point_cov[j]), 0.0, None))
-        out["points"].append({"id": pid, "X": show.length(X[0]), "Y": show.length(X[1]), "Z": show.length(X[2]),
-                              "sigma": [show.length(v) for v in s]})
+    out["points"] = _point_rows(result, project.units.to_m)
     out["shapes"] = [{"name": name, "type": result.shape_kinds[name],
                       "parameters": [show.length(v) if k < 3 or result.shape_kinds[name] == "circle"
                                      else float(v) / project.units.to_m ** 2 for k, v in enumerate(params)]}
@@ -400,26 +407,52 @@ def bundle_result_dict(project, result):
     return out
 
 
+def _point_rows(result, to_m):
+    """The adjusted points and their a priori standard deviations, in the file's length unit."""
+    sigma = np.sqrt(np.clip(np.diagonal(result.point_covariances(), axis1=1, axis2=2), 0.0, None))
+    X = np.asarray(result.parameters.points, dtype=float).reshape(-1, 3) / to_m
+    return JsonTable([("id", list(result.points), "value"), ("X", X[:, 0], "number"), ("Y", X[:, 1], "number"),
+                      ("Z", X[:, 2], "number"), ("sigma", sigma / to_m, "number")])
+
+
+def _photo_coordinate_rows(project, observations, to_photo):
+    """Residuals (in the file's photo unit), redundancy numbers, w and MDB of every photo coordinate.
+
+    ``observations`` the collinearity ObservationStatistics; their labels are "POINT on PHOTO";
+    ``index`` the position of the measurement in the file's photo_coordinates.
+    """
+    index = {(o.point, o.photo): o.index for o in project.photo_coordinates}
+    photos, points = [], []
+    for o in observations:
+        for label in o.labels:
+            point, photo = label.split(" on ", 1)
+            points.append(point)
+            photos.append(photo)
+    components = observations[0].components if observations else ("x", "y")
+
+    def stacked(name):
+        arrays = [getattr(o, name) for o in observations]
+        return np.concatenate(arrays) if arrays else np.zeros((0, len(components)))
+
+    v, mdb = stacked("residuals") / to_photo, stacked("mdb") / to_photo
+    fields = [("photo", photos, "value"), ("point", points, "value")]
+    fields += [(f"v{component}", v[:, c], "number") for c, component in enumerate(components)]
+    fields += [("redundancy_number", stacked("redundancy_numbers"), "number"), ("w", stacked("w"), "number"),
+               ("mdb", mdb, "number_or_null"),
+               ("index", [index.get(key) for key in zip(points, photos)], "optional")]
+    return JsonTable(fields)
+
+
 def _observation_rows(project, result, show):
     """Residuals, redundancy numbers, w and MDB of photo coordinates and of the observed control."""
-    photo_rows, control_rows = [], []
-    index = {(o.point, o.photo): o for o in project.photo_coordinates}
+    control_rows = []
+    collinearity = [o for o in result.statistics.observations if o.condition == "collinearity"]
+    photo_rows = _photo_coordinate_rows(project, collinearity, project.units.photo_to_m)
     for o in result.statistics.observations:
+        if o.condition == "collinearity":
+            continue
         real = real_components(project, o)
         for i, label in enumerate(o.labels):
-            if o.condition == "collinearity":
-                point, photo = label.split(" on ", 1)
-                source = index.get((point, photo))
-                row = {"photo": photo, "point": point}
-                for c, component in enumerate(o.components):
-                    row[f"v{component}"] = show.photo(o.residuals[i, c])
-                row["redundancy_number"] = [float(v) for v in o.redundancy_numbers[i]]
-                row["w"] = [float(v) for v in o.w[i]]
-                row["mdb"] = [show.photo(v) if np.isfinite(v) else None for v in o.mdb[i]]
-                if source is not None:
-                    row["index"] = source.index
-                photo_rows.append(row)
-                continue
             for c, component in enumerate(o.components):
                 if not real[i, c]:
                     continue

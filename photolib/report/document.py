@@ -11,6 +11,7 @@ import base64
 import html
 import math
 
+import numpy as np
 
 __all__ = ["Report", "format_value"]
 
@@ -35,10 +36,10 @@ class Report:
         return self
 
     def table(self, header, rows, align=None):
-        """A table; ``align`` one of 'l'/'r' per column (numbers right by default)."""
+        """A table; ``align`` one of 'l'/'r' per column (numbers right by default, :func:`numeric_alignment`)."""
         rows = [[str(c) for c in row] for row in rows]
         if align is None:
-            align = ["r" if rows and all(_looks_numeric(r[k]) for r in rows) else "l" for k in range(len(header))]
+            align = [numeric_alignment([r[k] for r in rows]) for k in range(len(header))]
         self.blocks.append(("table", (list(header), rows, list(align))))
         return self
 
@@ -117,6 +118,11 @@ def _html_table(header, rows, align):
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
+def numeric_alignment(column):
+    """'r' for a column of texts that all look like numbers, otherwise 'l' (an empty column: 'l')."""
+    return "r" if column and all(_looks_numeric(c) for c in column) else "l"
+
+
 def _looks_numeric(text):
     text = text.strip()
     if text in ("", "-", "free", "n/a"):
@@ -167,6 +173,25 @@ def format_value(value, digits=6):
         decimals = max(0, digits - 1 - magnitude)
         return f"{value:.{decimals}f}"
     return f"{value:.{digits - 1}e}"
+
+
+def format_values(values, digits=6):
+    """:func:`format_value` of every value of a float array, the common fixed-point case vectorized."""
+    values = np.asarray(values, dtype=float).reshape(-1)
+    out = [None] * len(values)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        exponent = np.log10(np.abs(values))
+        near = np.flatnonzero(np.abs(exponent - np.round(exponent)) < 1e-9)   # next to a power of ten:
+    magnitude = np.floor(exponent)
+    magnitude[near] = [math.floor(math.log10(abs(v))) if v and math.isfinite(v) else m   # as format_value
+                       for v, m in zip(values[near].tolist(), magnitude[near].tolist())]
+    fixed = np.isfinite(magnitude) & (magnitude >= -4) & (magnitude < 7)
+    decimals = np.maximum(0, digits - 1 - np.where(fixed, magnitude, 0)).astype(int)
+    for i, value, d in zip(np.flatnonzero(fixed).tolist(), values[fixed].tolist(), decimals[fixed].tolist()):
+        out[i] = f"{value:.{d}f}"
+    for i in np.flatnonzero(~fixed).tolist():
+        out[i] = format_value(values[i], digits)
+    return out
 
 
 class Display:

@@ -168,3 +168,57 @@ def test_partial_control_points_have_only_their_known_coordinates_as_observation
     heights = [float(rn[0]) for lab, rows in by_label.items() if lab.startswith("height") for _, _, rn in rows]
     assert min(heights) > 0.1                                # three heights: one more than the datum needs
     assert abs(s.redundancy_number_sum - r.redundancy) < 1e-6
+
+
+# ---------------------------------------------------------------------------- diagonal blocks of Q_vv
+
+
+def _full_residual_cofactors(iteration):
+    """The whole Q_vv of every observed term at once, from the full inverse of the bordered normal matrix.
+
+    Q_vv = Q A^T W (W^-1 - B Q_xx B^T) W A Q over all observations (Q, A, W block diagonal by instance,
+    B the Jacobian of every condition row on every unknown): the reference the per-instance blocks of
+    photolib.adjust.statistics.compute must equal.
+    """
+    from photolib.adjust.reduction import DenseSolution
+
+    lin, L = iteration.linearization, iteration.linearization.layout
+    dense = DenseSolution(lin, iteration.global_rows)
+    any_ref = L.ref(lin.terms[0].term.unknowns[0])
+    dense.cofactor(any_ref, any_ref)                           # forms the full inverse
+    Qxx = dense._inverse
+    observed = [lt for lt in lin.terms if lt.W is not None]
+    n_rows = sum(lt.F.size for lt in observed)
+    n_obs = sum(lt.Q.size for lt in observed)
+    B, A, W, Q = (np.zeros((n_rows, len(Qxx))), np.zeros((n_rows, n_obs)), np.zeros((n_rows, n_rows)),
+                  np.zeros(n_obs))
+    row = col = 0
+    for lt in observed:
+        N, r, n_l = lt.A.shape
+        rows = row + np.arange(N * r).reshape(N, r)
+        cols = col + np.arange(N * n_l).reshape(N, n_l)
+        for unknown, J in zip(lt.term.unknowns, lt.J):
+            ref = L.ref(unknown)
+            address = L.full_address(ref)[:, None] + np.arange(ref.size)
+            np.add.at(B, (rows[:, :, None], address[:, None, :]), J)
+        A[rows[:, :, None], cols[:, None, :]] = lt.A
+        W[rows[:, :, None], rows[:, None, :]] = lt.W
+        Q[cols.reshape(-1)] = lt.Q.reshape(-1)
+        row, col = row + N * r, col + N * n_l
+    WAQ = W @ (A * Q[None, :])
+    return WAQ.T @ (np.linalg.inv(W) - B @ Qxx @ B.T) @ WAQ, Q
+
+
+def test_redundancy_numbers_and_w_from_diagonal_blocks_equal_those_of_the_full_q_vv():
+    """Per instance (a photo coordinate: its 2 x 2 block) as in the full Q_vv, to 1e-12."""
+    mission = simulate_mission(5, n_photos=4, n_points=12, noisy_control=True)
+    result = Bundle.from_mission(mission, approximations="truth").adjust(statistics=False)
+    Qvv, Q = _full_residual_cofactors(result.iteration)
+    statistics = result.statistics
+    r = np.concatenate([o.redundancy_numbers.reshape(-1) for o in statistics.observations])
+    w = np.concatenate([o.w.reshape(-1) for o in statistics.observations])
+    v = np.concatenate([o.residuals.reshape(-1) for o in statistics.observations])
+    assert len(statistics.observations) > 3 and len(r) == len(Q) > 100
+    np.testing.assert_allclose(r, np.diag(Qvv) / Q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(w, v / np.sqrt(np.diag(Qvv)), rtol=1e-10, atol=1e-12)
+    assert abs(r.sum() - result.redundancy) < 1e-9
