@@ -88,7 +88,10 @@ def run_child(name, solver):
     out = SOLVERS[solver](net)
     np.savez(os.path.join(OUT, f"{name}-{solver}.npz"), rotations=out["rotations"], stations=out["stations"],
              points=out["points"])
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    with open("/proc/self/status") as status:       # VmHWM: ru_maxrss keeps the parent's peak across exec
+        peak = next((float(l.split()[1]) / 1024.0 for l in status if l.startswith("VmHWM:")), None)
+    if peak is None:
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(json.dumps({"iterations": out["iterations"], "solve_s": out["solve_s"], "peak_mb": peak,
                       "conversion_error": out["conversion_error"]}))
 

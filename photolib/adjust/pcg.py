@@ -31,7 +31,11 @@ import numpy as np
 
 from .errors import ConvergenceError, SingularSystemError
 
-__all__ = ["ReducedOperator", "projected_pcg"]
+__all__ = ["CLUSTER", "ReducedOperator", "TridiagonalPreconditioner", "projected_pcg", "preconditioner"]
+
+
+#: photos per cluster of the block-tridiagonal preconditioner
+CLUSTER = 16
 
 
 def _batched(M, v):
@@ -85,6 +89,96 @@ class ReducedOperator:
         return out[:self.n_photos].reshape(-1, 6, 6)
 
 
+    def cluster_tridiagonal(self, C, cluster=CLUSTER):
+        """The block-tridiagonal part of S + C^T Omega C over clusters of ``cluster`` consecutive photos: (D, E),
+        D (n, m, m) the diagonal and E (n, m, m) the upper blocks (E[i] couples clusters i and i + 1),
+        m = 6 cluster; the photos of the last cluster padded with identity rows."""
+        P, c = self.n_photos, cluster
+        nc = -(-P // c)
+        m = 6 * c
+        T = np.zeros(nc * 2 * m * m)
+        i, j = np.arange(6)[:, None], np.arange(6)[None, :]
+
+        def put(k, l, blocks):
+            """Add blocks (N, 6, 6) at photos (k, l), k <= l; their transposes at (l, k) inside a cluster."""
+            ck, cl = k // c, l // c
+            near = cl - ck <= 1
+            k, l, ck, cl, blocks = k[near], l[near], ck[near], cl[near], blocks[near]
+            base = (ck * 2 + (cl - ck)) * m * m
+            rows, cols = 6 * (k % c), 6 * (l % c)
+            flat = base[:, None, None] + (rows[:, None, None] + i) * m + cols[:, None, None] + j
+            T[:] += np.bincount(flat.reshape(-1), blocks.reshape(-1), minlength=len(T))
+            mirror = (ck == cl) & (k != l)
+            if mirror.any():
+                flat = (base[mirror, None, None] + (cols[mirror, None, None] + i) * m + rows[mirror, None, None] + j)
+                T[:] += np.bincount(flat.reshape(-1), np.swapaxes(blocks[mirror], 1, 2).reshape(-1), minlength=len(T))
+
+        upper = self.rows <= self.cols
+        put(self.rows[upper], self.cols[upper], self.normal_blocks[upper])
+        for e in self.eliminations:
+            n, d, w = len(e.groups), e.d, e.w
+            a, b = np.triu_indices(w)
+            K, X = e.K.reshape(n, d, w, 6), e.X.reshape(n, d, w, 6)
+            photo = e.addr[:, ::6] // 6
+            k, l = photo[:, a].reshape(-1), photo[:, b].reshape(-1)
+            real = (k < P) & (l < P)
+            blocks = (K[:, :, a].transpose(0, 2, 3, 1) @ X[:, :, b].transpose(0, 2, 1, 3)).reshape(-1, 6, 6)
+            put(k[real], l[real], -blocks[real])
+        T = T.reshape(nc, 2, m, m)
+        D, E = T[:, 0].copy(), T[:, 1].copy()
+        for row in np.asarray(C, dtype=float).reshape(-1, self.n):
+            # + omega c^T c of each constraint row inside the band: S alone is singular (the datum defect)
+            cols = np.flatnonzero(row)
+            cc, at = cols // m, cols % m
+            weight = np.max(D[cc, at, at]) / float(row @ row)
+            for x, (cx, ax) in enumerate(zip(cc, at)):
+                for y, (cy, ay) in enumerate(zip(cc, at)):
+                    if cx == cy:
+                        D[cx, ax, ay] += weight * row[cols[x]] * row[cols[y]]
+                    elif cy == cx + 1:
+                        E[cx, ax, ay] += weight * row[cols[x]] * row[cols[y]]
+        missing = np.arange(P, nc * c)
+        for p in missing:
+            D[-1, 6 * (p % c) + np.arange(6), 6 * (p % c) + np.arange(6)] = 1.0
+        return D, E
+
+
+class TridiagonalPreconditioner:
+    """P^-1 r for the block-tridiagonal P = [D_0 E_0; E_0^T D_1 E_1; ...]: P = U^T U with U upper block
+    bidiagonal, U_ii = L_i^T (L_i L_i^T = D_i - W_(i-1)^T W_(i-1)), U_i,i+1 = W_i = L_i^-1 E_i.
+    Raises numpy.linalg.LinAlgError when P is not positive definite."""
+
+    def __init__(self, D, E, n):
+        self.n = n
+        s = 1.0 / np.sqrt(np.abs(np.einsum("nii->ni", D)))           # Jacobi scaling: unit-free factors
+        self.s = s
+        D = D * s[:, :, None] * s[:, None, :]
+        E = E * s[:, :, None] * np.roll(s, -1, axis=0)[:, None, :]
+        self.Linv, self.W = [], []
+        current = D[0]
+        for k in range(len(D)):
+            L = np.linalg.cholesky(current)
+            Linv = np.linalg.inv(L)
+            self.Linv.append(Linv)
+            if k + 1 < len(D):
+                W = Linv @ E[k]
+                self.W.append(W)
+                current = D[k + 1] - W.T @ W
+
+    def __call__(self, r):
+        nc, m = len(self.Linv), self.s.shape[1]
+        rr = np.zeros(nc * m)
+        rr[:self.n] = r
+        rr = rr.reshape(nc, m) * self.s
+        z = np.empty_like(rr)
+        for k in range(nc):
+            z[k] = self.Linv[k] @ (rr[k] - (self.W[k - 1].T @ z[k - 1] if k else 0.0))
+        x = np.empty_like(rr)
+        for k in reversed(range(nc)):
+            x[k] = self.Linv[k].T @ (z[k] - (self.W[k] @ x[k + 1] if k + 1 < nc else 0.0))
+        return (x * self.s).reshape(-1)[:self.n]
+
+
 def _block_inverse(blocks, what="photo"):
     """Inverses of the 6 x 6 preconditioner blocks through their Jacobi scaling (unit-free)."""
     d = np.einsum("nii->ni", blocks)
@@ -100,7 +194,7 @@ def projected_pcg(matvec, preconditioner, C, b, c, rtol=1e-10, max_iterations=No
     """(y, k, iterations) of the bordered system [S C^T; C 0] [y; k] = [b; c] (module docstring).
 
     ``matvec`` v -> S v; ``preconditioner`` the 6 x 6 diagonal blocks of S
-    (P, 6, 6); ``C`` (m, 6P) the constraint rows, ``c`` (m,) their right-hand
+    (P, 6, 6: block Jacobi) or a function r -> P^-1 r; ``C`` (m, 6P) the constraint rows, ``c`` (m,) their right-hand
     side.  Each pass stops when the preconditioned projected residual r^T g
     has fallen by rtol^2; up to ``refinements`` passes on the residual of the
     bordered system follow (iterative refinement: the projection loses digits
@@ -109,10 +203,16 @@ def projected_pcg(matvec, preconditioner, C, b, c, rtol=1e-10, max_iterations=No
     ConvergenceError when ``max_iterations`` (default: the number of
     unknowns, at least 100) do not suffice in a pass.
     """
-    inverse = _block_inverse(preconditioner)
+    if callable(preconditioner):
+        apply = preconditioner
+    else:
+        inverse = _block_inverse(preconditioner)
+
+        def apply(r):
+            return _batched(inverse, r.reshape(-1, 6)).reshape(-1)
     n = len(b)
     C = np.asarray(C, dtype=float).reshape(-1, n)
-    system = _Projection(inverse, C)
+    system = _Projection(apply, C)
     limit = max_iterations if max_iterations is not None else max(100, n)
     y, k, iterations, target = _pass(matvec, system, b, c, rtol, None, limit)
     for _ in range(refinements):                 # the same absolute target; a pass that stalls ends them
@@ -127,8 +227,8 @@ def projected_pcg(matvec, preconditioner, C, b, c, rtol=1e-10, max_iterations=No
 class _Projection:
     """P^-1 (the block-Jacobi preconditioner), P^-1 C^T and G = C P^-1 C^T of the projection."""
 
-    def __init__(self, inverse, C):
-        self.inverse, self.C = inverse, C
+    def __init__(self, apply, C):
+        self.apply, self.C = apply, C
         self.PC = np.column_stack([self.apply(row) for row in C]) if len(C) else np.zeros((C.shape[1], 0))
         self.G = C @ self.PC
         if len(C):
@@ -137,9 +237,6 @@ class _Projection:
             if not condition < 1e12:
                 raise SingularSystemError("the global constraint rows on the photos are dependent "
                                           f"(C P^-1 C^T has condition {condition:.1e})")
-
-    def apply(self, r):
-        return _batched(self.inverse, r.reshape(-1, 6)).reshape(-1)
 
     def project(self, r):
         """(g, v): the projected preconditioned residual g = P^-1 (r - C^T v), v = G^-1 C P^-1 r."""
@@ -189,3 +286,12 @@ def _pass(matvec, system, b, c, rtol, target, limit):
         step = -g + (rg / previous) * step
         iterations += 1
     return y, k + system.multipliers(r), iterations, target
+
+
+def preconditioner(operator, C):
+    """The block-tridiagonal preconditioner over clusters of photos (exact for a strip whose photos are
+    numbered along it), or block Jacobi when that part of S is not positive definite."""
+    try:
+        return TridiagonalPreconditioner(*operator.cluster_tridiagonal(C), operator.n)
+    except np.linalg.LinAlgError:
+        return operator.diagonal_blocks()

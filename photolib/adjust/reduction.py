@@ -30,7 +30,7 @@ import numpy as np
 from .errors import ConstraintConflictError, SingularSystemError
 from .layout import Ref
 from .linalg import bordered_scale, equilibrated_condition, scaled_condition, scaled_inverse
-from .pcg import ReducedOperator, projected_pcg
+from .pcg import ReducedOperator, preconditioner, projected_pcg
 from .singularity import CONDITION_LIMIT, global_conflict, singular_group
 from .terms import SIZES, Unknown, matvec as _mv
 
@@ -307,8 +307,8 @@ class ReducedSolution:
         so its condition is not known (nan) and blocks of its inverse are not available."""
         L, ny = self.L, 6 * self.L.n_photos
         operator = ReducedOperator(N_yy[:ny, :ny], self.eliminations, L.n_photos)
-        y, k, self.pcg_iterations = projected_pcg(operator.matvec, operator.diagonal_blocks(), S_yk[:ny].T,
-                                                  by[:ny], bk)
+        rows = S_yk[:ny].T                              # the global rows on the photos: C
+        y, k, self.pcg_iterations = projected_pcg(operator.matvec, preconditioner(operator, rows), rows, by[:ny], bk)
         self.S, self.b, self.scale, self.condition = None, None, None, float("nan")
         self.r = np.zeros(self.ny + self.nk)
         self.r[:ny], self.r[self.ny:] = y, k
