@@ -154,15 +154,15 @@ class Term:
         self.name, self.item, self.blocks, self.rows, self.chain = name, item, blocks, rows, chain
         self.spec = conditions.spec(name)
 
-    def evaluate(self, x, l, transformed=None, rotation=None):
-        """(F (N, r), dF/dx (N, r, u), dF/dl (N, r, K), l indices (N, K)).
+    def evaluate(self, x, l, rotation=None):
+        """(F (N, r), dF/dx (N, r, u), dF/dl (N, r, K), l indices (N, K)) of the term's N instances.
 
-        ``transformed`` maps a point block to its Eq. (1) values and
-        Jacobians computed beforehand (:func:`assemble` does all terms at once).
         ``rotation``: parameter columns of omega, phi, kappa whose Jacobians are
         taken with respect to the local increment (Eq. (1) terms and chains).
         """
-        return _evaluate_group([self], x, l, [transformed], rotation)[:4]
+        assembly = Assembly([self], rotation)
+        F, dF_dx, dF_dl = assembly.groups[0].evaluate(x, l, assembly.transform(x, l))
+        return F, dF_dx, dF_dl, assembly.groups[0].l_index
 
     def local(self, rotation):
         """True when this term takes its rotation as a local increment: omega, phi, kappa of Eq. (1) in the
@@ -174,25 +174,15 @@ class Term:
         return (self.name == "absolute_control"
                 and self.blocks["orientation"][1][1:4] == [("x", c) for c in rotation])
 
-    def inputs(self, x, l, transformed=None, rotation=None):
-        """(arguments of the generated function, {point block: (dX/dx, dX/dmodel)} of the chained ones)."""
-        u, args, chained = len(x), [], {}
-        transformed = transformed or {}
-        for bname, role, size in self.spec["blocks"]:
+    def instances(self):
+        """Number of instances: the leading shapes of the blocks' sources broadcast (1 for a single instance)."""
+        shapes = []
+        for bname, _, size in self.spec["blocks"]:
             kind, src = self.blocks[bname]
-            if kind == "points":
-                model = l[src]
-                if self.chain is not None:
-                    X, dX_dx, dX_dm = transformed.get(bname) or self.chain.apply(x, model, u, rotation)
-                    chained[bname] = (dX_dx, dX_dm)
-                    model = X
-                args.append(model)
-            elif kind == "vector":
-                vals = np.array([x[c] if k == "x" else l[c] if k == "l" else c for k, c in src], dtype=float)
-                args.append(vals if size > 1 else vals[0])
-            else:
-                args.append(np.asarray(src, dtype=float))
-        return args, chained
+            shape = () if kind == "vector" else np.shape(src)      # a vector: one value per term
+            shapes.append(shape if kind == "const" and size == 1 else shape[:-1])
+        shape = np.broadcast_shapes(*shapes)
+        return int(shape[0]) if shape else 1
 
     def pattern(self, rotation):
         """What decides whether terms can share one generated call: condition, rows, kinds of the sources."""
@@ -212,149 +202,182 @@ def _generated(name, local, args):
         return level_at_increment(name, *args) if name in LEVEL_FORMS else absolute_control_at_increment(*args)
 
 
-def _evaluate_group(group, x, l, transformed, rotation):
-    """(F (N, r), dF/dx (N, r, u), dF/dl (N, r, K), l indices (N, K), instances per term) of terms of one pattern.
-
-    All instances of all the terms in ``group`` (one :meth:`Term.pattern`) go
-    through one generated call; their rows follow term by term.
-    """
-    first, u = group[0], len(x)
-    blocks = first.spec["blocks"]
-    inputs = [term.inputs(x, l, tr, rotation) for term, tr in zip(group, transformed)]
-    if len(group) == 1:
-        F, J = _generated(first.name, first.local(rotation), inputs[0][0])
-        if F.ndim == 1:
-            F, J = F[None], {k: v[None] for k, v in J.items()}
-        counts = [len(F)]
-    else:
-        counts = [_instances(args, blocks) for args, _ in inputs]
-        stacked = [_stack([args[b] for args, _ in inputs], counts, (size,) if size > 1 else ())
-                   for b, (_, _, size) in enumerate(blocks)]
-        F, J = _generated(first.name, first.local(rotation), stacked)
-    if first.rows is not None:
-        F, J = F[:, first.rows], {k: v[:, first.rows] for k, v in J.items()}
-    N, r = F.shape
-    dF_dx, dF_dl, index = np.zeros((N, r, u)), [], []
-    for bname, role, size in blocks:
-        kind = first.blocks[bname][0]
-        sources = [term.blocks[bname][1] for term in group]
-        if kind == "points":
-            Jb = J[bname]
-            if first.chain is not None:
-                dX_dx, dX_dm = (_stack([c[bname][j] for _, c in inputs], counts, shape)
-                                for j, shape in ((0, (3, u)), (1, (3, 3))))
-                dF_dx += np.einsum("nrk,nku->nru", Jb, dX_dx)
-                Jb = np.einsum("nrk,nkm->nrm", Jb, dX_dm)
-            dF_dl.append(_broadcast(Jb, (N, r, 3)))
-            index.append(_stack(sources, counts, (3,)))
-        elif kind == "vector":
-            Jb = J[bname]
-            for k, (what, _) in enumerate(first.blocks[bname][1]):
-                if what == "c":
-                    continue
-                column = np.repeat([src[k][1] for src in sources], counts)
-                if what == "x":
-                    np.add.at(dF_dx, (np.arange(N)[:, None], np.arange(r)[None, :], column[:, None]), Jb[..., k])
-                else:
-                    dF_dl.append(Jb[..., k:k + 1])
-                    index.append(column[:, None])
-    if not dF_dl:
-        return F, dF_dx, np.zeros((N, r, 0)), np.zeros((N, 0), int), counts
-    return F, dF_dx, np.concatenate(dF_dl, axis=2), np.concatenate(index, axis=1).astype(int), counts
-
-
 def _stack(arrays, counts, shape):
     """The per-term arrays broadcast to (count,) + shape and stacked along the instances."""
-    if len(arrays) == 1:
-        return _broadcast(arrays[0], (counts[0],) + shape)
-    return np.concatenate([_broadcast(a, (n,) + shape) for a, n in zip(arrays, counts)])
+    return np.concatenate([np.broadcast_to(a, (n,) + shape) for a, n in zip(arrays, counts)])
 
 
-def _broadcast(a, shape):
-    """np.broadcast_to, skipped when ``a`` has the shape already (the common case: its cost is per-term)."""
-    return a if np.shape(a) == shape else np.broadcast_to(a, shape)
+class _Group:
+    """Terms of one :meth:`Term.pattern`: all their instances in one generated call, term after term.
+
+    Built once: for each block of the generated function, where every
+    instance reads it -- indices (N, 3) into l for points (and their rows in
+    the stack of Eq. (1)-transformed points when chained), per component the
+    columns of x or l or the constant values (N,), or the constant array --
+    and the l indices (N, K) of the columns of dF/dl.
+    """
+
+    def __init__(self, terms, chained, rotation):
+        first = terms[0]
+        self.name, self.rows, self.blocks = first.name, first.rows, first.spec["blocks"]
+        self.local = first.local(rotation)
+        self.counts = [term.instances() for term in terms]
+        self.sources, index = [], []
+        for bname, _, size in self.blocks:
+            kind = first.blocks[bname][0]
+            sources = [term.blocks[bname][1] for term in terms]
+            if kind == "points":
+                l_index = _stack([np.asarray(s, int).reshape(-1, 3) for s in sources], self.counts, (3,))
+                stacked = None if first.chain is None else _stack([c[bname] for c in chained], self.counts, ())
+                self.sources.append(("points", l_index, stacked))
+                index.append(l_index)
+            elif kind == "vector":
+                components = []
+                for k, (what, _) in enumerate(first.blocks[bname][1]):
+                    values = np.repeat([src[k][1] for src in sources], self.counts)
+                    components.append((what, values.astype(int) if what in "xl" else values.astype(float)))
+                    if what == "l":
+                        index.append(values.astype(int)[:, None])
+                self.sources.append(("vector", components))
+            else:
+                self.sources.append(("const", _stack([np.asarray(s, float) for s in sources], self.counts,
+                                                     (size,) if size > 1 else ())))
+        self.l_index = np.concatenate(index, axis=1) if index else np.zeros((sum(self.counts), 0), int)
+
+    def arguments(self, x, l, transformed):
+        """The generated function's arguments for all instances (Eq. (1) values of chained point blocks)."""
+        args = []
+        for (_, _, size), source in zip(self.blocks, self.sources):
+            if source[0] == "points":
+                args.append(l[source[1]] if source[2] is None else transformed[0][source[2]])
+            elif source[0] == "vector":
+                values = [x[v] if what == "x" else l[v] if what == "l" else v for what, v in source[1]]
+                args.append(np.stack(values, axis=-1) if size > 1 else values[0])
+            else:
+                args.append(source[1])
+        return args
+
+    def evaluate(self, x, l, transformed):
+        """(F (N, r), dF/dx (N, r, u), dF/dl (N, r, K)) of all instances; the columns of dF/dl are l_index."""
+        F, J = _generated(self.name, self.local, self.arguments(x, l, transformed))
+        if self.rows is not None:
+            F, J = F[:, self.rows], {k: v[:, self.rows] for k, v in J.items()}
+        N, r = F.shape
+        dF_dx, dF_dl = np.zeros((N, r, len(x))), []
+        for (bname, _, _), source in zip(self.blocks, self.sources):
+            if source[0] == "points":
+                Jb = J[bname]
+                if source[2] is not None:                     # chain rule through X = s R x + C, Eq. (1)
+                    dF_dx += np.einsum("nrk,nku->nru", Jb, transformed[1][source[2]])
+                    Jb = np.einsum("nrk,nkm->nrm", Jb, transformed[2][source[2]])
+                dF_dl.append(np.broadcast_to(Jb, (N, r, 3)))
+            elif source[0] == "vector":
+                Jb = J[bname]
+                for k, (what, column) in enumerate(source[1]):
+                    if what == "x":
+                        np.add.at(dF_dx, (np.arange(N)[:, None], np.arange(r)[None, :], column[:, None]),
+                                  Jb[..., k])
+                    elif what == "l":
+                        dF_dl.append(Jb[..., k:k + 1])
+        return F, dF_dx, np.concatenate(dF_dl, axis=2) if dF_dl else np.zeros((N, r, 0))
 
 
-def _instances(args, blocks):
-    """Number of instances a term's arguments broadcast to (1 for a single instance)."""
-    shapes = [np.shape(a) if size == 1 else np.shape(a)[:-1] for a, (_, _, size) in zip(args, blocks)]
-    shape = np.broadcast_shapes(*shapes)
-    return int(shape[0]) if shape else 1
+class Assembly:
+    """The conditions of fixed terms, their bookkeeping done once: :meth:`at` gives (F, A, B, items).
+
+    Terms of one :meth:`Term.pattern` share one generated call (a
+    :class:`_Group`), all chained model points of one chain go through the
+    generated Eq. (1) ``absolute_control`` in one call, and the rows are put
+    back term by term, each term's instances in order; per evaluation the
+    cost is a few numpy calls per condition, not per term or instance.
+    ``rotation``: the columns of omega, phi, kappa differentiated as a local
+    increment (see :meth:`Chain.apply`).
+    """
+
+    def __init__(self, terms, rotation=None):
+        self.terms, self.rotation = list(terms), rotation
+        self.chains, chained = [], [{} for _ in self.terms]      # (chain, l index (P,)), per term its positions
+        by_chain, start = {}, 0
+        for t, term in enumerate(self.terms):
+            if term.chain is not None:
+                for bname, (kind, src) in term.blocks.items():
+                    if kind == "points":
+                        by_chain.setdefault(tuple(term.chain.sources), []).append((t, bname, np.asarray(src, int)))
+        for members in by_chain.values():
+            flat = np.concatenate([src.reshape(-1, 3) for _, _, src in members])
+            self.chains.append((self.terms[members[0][0]].chain, flat))
+            for t, bname, src in members:
+                n = len(src.reshape(-1, 3))
+                chained[t][bname] = np.arange(start, start + n)
+                start += n
+        groups = {}
+        for t, term in enumerate(self.terms):
+            groups.setdefault(term.pattern(rotation), []).append(t)
+        self.members = list(groups.values())
+        self.groups = [_Group([self.terms[t] for t in m], [chained[t] for t in m], rotation) for m in self.members]
+        self._layout = None
+
+    def transform(self, x, l):
+        """(X (P, 3), dX/dx (P, 3, u), dX/dmodel (P, 3, 3)) of every chained model point, Eq. (1)."""
+        if not self.chains:
+            return None
+        parts = [chain.apply(x, l[flat], len(x), self.rotation) for chain, flat in self.chains]
+        return tuple(np.concatenate([p[j] for p in parts]) for j in range(3))
+
+    def _rows(self, shapes):
+        """(order of the grouped rows term by term, item of each row, rows and columns of A's entries)."""
+        first_row, n_rows, rows_A, cols_A, m = {}, {}, [], [], 0
+        for group, members, (N, r, K) in zip(self.groups, self.members, shapes):
+            row_index = (m + np.arange(N * r)).reshape(N, r)
+            rows_A.append(np.broadcast_to(row_index[:, :, None], (N, r, K)).reshape(-1))
+            cols_A.append(np.broadcast_to(group.l_index[:, None, :], (N, r, K)).reshape(-1))
+            for t, n in zip(members, group.counts):
+                first_row[t], n_rows[t] = m, n * r
+                m += n * r
+        order = np.concatenate([np.arange(first_row[t], first_row[t] + n_rows[t]) for t in range(len(self.terms))]) \
+            if self.terms else np.zeros(0, int)
+        items = [self.terms[t].item for t in range(len(self.terms)) for _ in range(n_rows[t])]
+        rows_A = np.concatenate(rows_A) if rows_A else np.zeros(0, int)
+        cols_A = np.concatenate(cols_A) if cols_A else np.zeros(0, int)
+        return order, items, np.argsort(order)[rows_A] if m else rows_A, cols_A, m
+
+    def at(self, x, l, rows=None):
+        """Misclosures F (m,), A = dF/dl (m, n), B = dF/dx (m, u) and the item of each row at (x, l).
+
+        ``rows`` (bool mask over all rows) keeps a subset of the conditions.
+        """
+        transformed = self.transform(x, l)
+        evaluated = [group.evaluate(x, l, transformed) for group in self.groups]
+        shapes = [Jl.shape for _, _, Jl in evaluated]
+        if self._layout is None or self._layout[0] != shapes:
+            self._layout = (shapes, self._rows(shapes))
+        order, items, rows_A, cols_A, m = self._layout[1]
+        F = np.concatenate([F.reshape(-1) for F, _, _ in evaluated])[order] if evaluated else np.zeros(0)
+        B = np.vstack([Jx.reshape(Jx.shape[0] * Jx.shape[1], len(x)) for _, Jx, _ in evaluated])[order] if evaluated \
+            else np.zeros((0, len(x)))
+        A = np.zeros((m, len(l)))
+        if m:
+            np.add.at(A, (rows_A, cols_A), np.concatenate([Jl.reshape(-1) for _, _, Jl in evaluated]))
+        if rows is not None:
+            keep = np.flatnonzero(rows)
+            return F[keep], A[keep], B[keep], [items[k] for k in keep]
+        return F, A, B, items
 
 
 def assemble(terms, x, l, rows=None, rotation=None):
-    """Misclosures F (m,), A = dF/dl (m, n), B = dF/dx (m, u) and the item of each row.
+    """Misclosures F (m,), A = dF/dl (m, n), B = dF/dx (m, u) and the item of each row (:class:`Assembly`).
 
     ``rows`` (bool mask over all rows) keeps a subset of the conditions;
     ``rotation`` the columns of omega, phi, kappa differentiated as a local
-    increment (see :meth:`Chain.apply`).
+    increment (see :meth:`Chain.apply`).  A caller evaluating the same terms
+    again keeps one :class:`Assembly` instead.
     """
-    groups = {}
-    for t, term in enumerate(terms):
-        groups.setdefault(term.pattern(rotation), []).append(t)
-    transformed = _transform_all(terms, x, l, rotation)
-    Fs, Bs, rows_A, cols_A, vals_A, first_row, n_rows = [], [], [], [], [], {}, {}
-    m = 0
-    for members in groups.values():             # one generated call per pattern, rows grouped ...
-        F, Jx, Jl, idx, counts = _evaluate_group([terms[t] for t in members], x, l,
-                                                 [transformed.get(t) for t in members], rotation)
-        N, r = F.shape
-        Fs.append(F.reshape(-1))
-        Bs.append(Jx.reshape(N * r, len(x)))
-        row_index = (m + np.arange(N * r)).reshape(N, r)
-        rows_A.append(np.broadcast_to(row_index[:, :, None], Jl.shape).reshape(-1))
-        cols_A.append(np.broadcast_to(idx[:, None, :], Jl.shape).reshape(-1))
-        vals_A.append(Jl.reshape(-1))
-        for t, n in zip(members, counts):
-            first_row[t], n_rows[t] = m, n * r
-            m += n * r
-    order = np.concatenate([np.arange(first_row[t], first_row[t] + n_rows[t]) for t in range(len(terms))]) \
-        if terms else np.zeros(0, int)                 # ... and put back term by term
-    items = [terms[t].item for t in range(len(terms)) for _ in range(n_rows[t])]
-    A = np.zeros((m, len(l)))
-    if m:
-        np.add.at(A, (np.concatenate(rows_A), np.concatenate(cols_A)), np.concatenate(vals_A))
-    F = np.concatenate(Fs)[order] if Fs else np.zeros(0)
-    B = np.vstack(Bs)[order] if Bs else np.zeros((0, len(x)))
-    A = A[order]
-    if rows is not None:
-        keep = np.flatnonzero(rows)
-        return F[keep], A[keep], B[keep], [items[k] for k in keep]
-    return F, A, B, items
+    return Assembly(terms, rotation).at(x, l, rows)
 
 
-def _transform_all(terms, x, l, rotation=None):
-    """Eq. (1) of every chained point block of all terms in one generated call per chain.
-
-    Returns {term index: {block name: (X, dX/dx, dX/dmodel)}}: the generated
-    ``absolute_control`` is vectorized over instances, so all the model
-    points of all conditions go through it at once.
-    """
-    groups = {}
-    for t, term in enumerate(terms):
-        if term.chain is None:
-            continue
-        for bname, (kind, src) in term.blocks.items():
-            if kind == "points":
-                groups.setdefault(tuple(term.chain.sources), []).append((t, bname, np.asarray(src)))
-    out = {}
-    for members in groups.values():
-        chain = terms[members[0][0]].chain
-        flat = np.concatenate([src.reshape(-1, 3) for _, _, src in members])
-        X, dX_dx, dX_dm = chain.apply(x, l[flat], len(x), rotation)
-        start = 0
-        for t, bname, src in members:
-            shape, n = src.shape[:-1], int(np.prod(src.shape[:-1]))
-            part = slice(start, start + n)
-            start += n
-            out.setdefault(t, {})[bname] = (X[part].reshape(shape + (3,)), dX_dx[part].reshape(shape + (3, len(x))),
-                                            dX_dm[part].reshape(shape + (3, 3)))
-    return out
-
-
-def _euler_covariance(terms, x, l, q, rows, cols, names, context, fallback):
+def _euler_covariance(assembly, x, l, q, rows, cols, names, context, fallback):
     """(N, Qxx, cond) of the estimates in omega, phi, kappa at the solution; ``fallback`` where singular."""
-    F, A, B, items = assemble(terms, x, l, rows)
+    F, A, B, items = assembly.at(x, l, rows)
     Mi = weight_of_conditions(cofactor_of_conditions(A, q), items, context)
     Bs = B[:, cols]
     N = Bs.T @ Mi @ Bs
@@ -505,8 +528,10 @@ def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, co
     local = None
     if rotation is not None and nullity == 0 and solve[list(rotation)].all():
         local = tuple(int(c) for c in rotation)
+    stepped = Assembly(terms, local)                   # the bookkeeping once, not per step
+    at_solution = stepped if local is None else Assembly(terms)
     for iteration in range(1, max_iterations + 1):
-        F, A, B, items = assemble(terms, x, l + v, rows, local)
+        F, A, B, items = stepped.at(x, l + v, rows)
         if not (np.all(np.isfinite(F)) and np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
             raise AdjustmentError(f"{context}: the conditions cannot be evaluated (degenerate geometry)")
         w = F - A @ v
@@ -526,8 +551,8 @@ def gauss_helmert(terms, x0, observations, solve=None, nullity=0, names=None, co
         raise AdjustmentError(f"{context}: the iterations did not converge in {max_iterations} steps "
                               f"(last step {change:.1e}); check the control for blunders")
     if local is not None:                  # the covariance of omega, phi, kappa where they are regular
-        N, Qxx, cond = _euler_covariance(terms, x, l + v, q, rows, cols, names, context, (N, Qxx, cond))
-    F = assemble(terms, x, l + v, rows)[0] if assemble_at is None else assemble_at(x, v)[0]
+        N, Qxx, cond = _euler_covariance(at_solution, x, l + v, q, rows, cols, names, context, (N, Qxx, cond))
+    F = at_solution.at(x, l + v, rows)[0] if assemble_at is None else assemble_at(x, v)[0]
     m = len(F)
     redundancy = m - (len(cols) - nullity)
     vpv = float(np.sum(np.where(q > 0, v * v / np.where(q > 0, q, 1.0), 0.0)))

@@ -5,7 +5,7 @@ import itertools
 
 import numpy as np
 
-from ..adjust.dense import Observations, assemble, cofactor_of_conditions, gauss_helmert, weight_of_conditions
+from ..adjust.dense import Assembly, Observations, cofactor_of_conditions, gauss_helmert, weight_of_conditions
 from ..adjust.errors import AdjustmentError
 from ..adjust.linalg import independent_rows, minimum_norm_solve
 from ..generated.sequential import absolute_control
@@ -37,12 +37,14 @@ class Problem:
     assembled: dict = field(default_factory=dict)       # memo of assemble
     weights: dict = field(default_factory=dict)         # memo of weight
     tolerance: float = 1e-12                             # of gauss_helmert: looser when only starting a bundle
+    assembly: Assembly = None                            # the terms' bookkeeping, built at the first assemble
 
     def assemble(self, x, v=None):
         """(F, A, B, items) at x and l + v; memoized (the solver's steps ask again at one solution)."""
         key = (x.tobytes(), None if v is None else v.tobytes(), None if self.rows is None else self.rows.tobytes())
         if key not in self.assembled:
-            self.assembled[key] = assemble(self.terms, x, self.obs.values + (0.0 if v is None else v), self.rows)
+            self.assembly = self.assembly or Assembly(self.terms)
+            self.assembled[key] = self.assembly.at(x, self.obs.values + (0.0 if v is None else v), self.rows)
         return self.assembled[key]
 
     def weight(self, x, v):

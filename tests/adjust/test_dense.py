@@ -15,7 +15,7 @@ from photolib.commands.simulate import MODEL_SURFACE_CONTROL
 from photolib.generated.sequential import absolute_control
 from photolib.model.kinds import KIND_TABLE
 from photolib.sequential import absolute_orientation as ao
-from photolib.sequential import cases, determinability, holding, planes
+from photolib.sequential import cases
 from photolib.sequential.object_terms import build_conditions
 from photolib.simulation.stereo import case_scene, stereo_model, surface_scene
 
@@ -109,17 +109,16 @@ def _agree(batched, reference):
 
 @pytest.fixture
 def recorded(monkeypatch):
-    """Every (terms, x, l, rows) the sequential solvers assemble, with the batched result."""
+    """Every (terms, x, l, rows, rotation) the sequential solvers assemble, with the batched result."""
     calls = []
-    original = dense.assemble
+    original = dense.Assembly.at
 
-    def spy(terms, x, l, rows=None, rotation=None):
-        out = original(terms, x, l, rows, rotation)
-        calls.append((list(terms), np.array(x), np.array(l), rows, rotation, out))
+    def spy(self, x, l, rows=None):
+        out = original(self, x, l, rows)
+        calls.append((self.terms, np.array(x), np.array(l), rows, self.rotation, out))
         return out
 
-    for module in (dense, holding, determinability, planes):
-        monkeypatch.setattr(module, "assemble", spy)
+    monkeypatch.setattr(dense.Assembly, "at", spy)
     return calls
 
 
