@@ -143,7 +143,7 @@ class ModelProject:
 
 
 CONTROL_FIELDS = ("type", "points", "value", "sigma", "name", "axis")
-PROJECT_SECTIONS = ("format", "version", "title", "units", "photos", "points", "photo_coordinates",
+PROJECT_SECTIONS = ("format", "version", "title", "units", "cameras", "photos", "points", "photo_coordinates",
                     "control", "options")
 PHOTO_FIELDS = ("id", "focal_length", "principal_point", "exterior")
 POINT_FIELDS = ("id", "approximate", "control")

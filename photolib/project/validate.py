@@ -11,6 +11,7 @@ and id) and what is wrong.
 from collections import Counter
 
 from . import bulk
+from .cameras import expand_cameras
 from .checks import (Errors, id_field, id_problem, is_number, _label, number_field, object_list, quote, short,
                      sigma_field, text_field, type_name, unknown_fields, vector_field)
 from .control_fields import BAD, control_items, _point_control
@@ -81,6 +82,7 @@ def validate_project(data, source="<project>"):
     if not _check_header(errors, data, PROJECT_FORMAT, PROJECT_SECTIONS):
         errors.raise_if_any()
     units = _units(errors, data)
+    data = expand_cameras(errors, data)        # photos with a camera in the per-photo form (project/cameras.py)
     photos, photo_ids = _photos(errors, data, units)
     points, point_ids, point_control = _points(errors, data, units)
     for pid, i in point_ids.items():
