@@ -173,12 +173,11 @@ def test_the_drawing_check_finds_numerics(tmp_path):
 
 
 def test_the_kernel_knows_no_control_kind():
-    """adjust/ takes conditions and unknowns only: nothing of the per-kind facts of model.control (the kinds,
-    their point counts, the items); ControlError is the one exception class it still shares (until the one
-    error hierarchy of adjust/errors.py)."""
+    """adjust/ takes conditions and unknowns only: nothing of model.control (the kinds, their point counts,
+    the items, ControlError); its input errors are adjust/errors.InputError, naming the item."""
     bad = [(str(p.relative_to(ROOT)), name, line) for p in in_packages("adjust")
-           for base, name, line in imports(p) if base == "photolib.model.control" and name != "ControlError"
-           or base == "photolib.model" and name == "control"]
+           for base, name, line in imports(p) if base == "photolib.model.control"
+           or base == "photolib.model" and name in ("control", "kinds")]
     assert not bad, bad
 
 

@@ -29,8 +29,7 @@ import numpy as np
 
 from .. import conditions
 from ..generated.sequential import absolute_control, absolute_control_increment
-from ..model.control import ControlError
-from .errors import AdjustmentError, NotDeterminedError
+from .errors import AdjustmentError, InputError, NotDeterminedError
 from .increments import (LEVEL_FORMS, absolute_control_at_increment, at_increment, level_at_increment,
                          rotation_step)
 from .linalg import bordered_scale, minimum_norm_solve
@@ -41,12 +40,12 @@ __all__ = ["Observations", "Chain", "Term", "assemble", "cofactor_of_conditions"
 
 
 def _point(lookup, pid, item):
-    """Model coordinates (3,) of point (or camera station) ``pid``; ControlError naming the item if unknown or bad."""
+    """Model coordinates (3,) of point (or camera station) ``pid``; InputError naming the item if unknown or bad."""
     if pid not in lookup:
-        raise ControlError(f"{item.label}: unknown point id {pid!r} (not in the model)")
+        raise InputError(f"{item.label}: unknown point id {pid!r} (not in the model)")
     xyz = np.asarray(lookup[pid], dtype=float)
     if xyz.shape != (3,) or not np.all(np.isfinite(xyz)):
-        raise ControlError(f"{item.label}: point {pid!r} has non-finite or malformed coordinates {lookup[pid]}")
+        raise InputError(f"{item.label}: point {pid!r} has non-finite or malformed coordinates {lookup[pid]}")
     return xyz
 
 

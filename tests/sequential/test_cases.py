@@ -1,4 +1,5 @@
 """The paper's sequential cases, Eq. (1)-(25) (photolib.sequential)."""
+from dataclasses import replace
 import math
 
 import numpy as np
@@ -7,6 +8,7 @@ import pytest
 from photolib.sequential import cases
 from photolib.sequential import lines_angles_shapes
 from photolib.sequential import planes
+from photolib.adjust import errors
 from photolib.adjust.errors import AdjustmentError
 from photolib.model.control import ControlError, ControlItem
 from photolib.simulation.stereo import case_scene, stereo_model
@@ -333,3 +335,11 @@ def test_redundancy_curves_count_conditions_minus_unknowns():
         assert all(conditions - unknowns == redundancy for _, conditions, unknowns, redundancy in rows), case
     plane = curves["one_horizontal_plane"]
     assert [r[3] for r in plane] == [n - 3 for n, *_ in plane]            # Eq. (18): n - 1 conditions, omega, phi
+
+
+def test_a_point_missing_from_the_model_is_an_input_error_naming_the_item():
+    """The dense kernel raises its own InputError (photolib.adjust.errors), not model.control's ControlError."""
+    model = case_scene("one_horizontal_plane", 0)
+    points = {k: v for k, v in model.model_points.items() if k != "D6"}
+    with pytest.raises(errors.InputError, match="control item 'deck'.*unknown point id 'D6'"):
+        cases.solve_case("one_horizontal_plane", replace(model, model_points=points))
