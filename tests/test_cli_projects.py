@@ -331,3 +331,31 @@ def test_the_complete_examples_of_the_format_page_are_valid(tmp_path):
     path = tmp_path / "small.json"
     path.write_text(json.dumps(project))
     assert main(["adjust", str(path), "--quiet"]) == 0
+
+
+def test_snoop_removes_exactly_the_planted_blunder(tmp_path, capsys):
+    out, html = tmp_path / "r.json", tmp_path / "r.html"
+    assert main(["adjust", str(EXAMPLES / "surface_blunder.json"), "--snoop", "--out", str(out),
+                 "--report", str(tmp_path / "r.md")]) == 0
+    assert "data snooping removed rock_1 on P4 (x, w = -17.88" in capsys.readouterr().err
+    result = json.loads(out.read_text())
+    assert [r["observation"] for r in result["snooping"]["removed"]] == ["rock_1 on P4"]
+    assert len(result["photo_coordinates"]) == 621          # the blunder is out of the final adjustment
+    report = (tmp_path / "r.md").read_text()
+    assert "## Data snooping: observations removed" in report and "| 1 | rock_1 on P4 |" in report
+
+
+def test_snoop_removes_nothing_on_a_clean_example(tmp_path):
+    out = tmp_path / "r.json"
+    assert main(["adjust", str(EXAMPLES / "surface.json"), "--snoop", "--out", str(out), "--quiet"]) == 0
+    assert json.loads(out.read_text())["snooping"]["removed"] == []
+
+
+@pytest.mark.parametrize("command, example", [("adjust", "surface.json"), ("orient", "model_surface.json")])
+def test_html_report_is_self_contained(tmp_path, command, example):
+    page = tmp_path / "r.html"
+    assert main([command, str(EXAMPLES / example), "--html", str(page), "--quiet"]) == 0
+    text = page.read_text()
+    assert text.startswith("<!DOCTYPE html>") and "data:image/png;base64," in text
+    assert "<img" in text and 'src="http' not in text and "<table>" in text
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.html"]     # no figure files beside it

@@ -13,16 +13,17 @@ import inspect
 import sys
 import time
 import traceback
-from types import SimpleNamespace
 
 import numpy as np
 
 from ..cli import BROKEN_PIPE, say, silence_stdout
 from ..project.checks import ProjectError
-from ..project.convert import bundle_datum, to_bundle
+from ..project.adjustment import adjust_project, needs_approximations
 from ..project.files import format_json, read_project
 from ..project.outputs import OutputError, plan_outputs, write_planned
 from ..report.bundle import bundle_report, bundle_result_sections, stalled
+from ..report.document import Display
+from ..report.snooping import snoop, snooping_dict, snooping_section
 
 HELP = "adjust a project file (bundle with relative control); report, --out JSON, --figures"
 
@@ -32,6 +33,9 @@ NUMERICAL_ERRORS = (np.linalg.LinAlgError, IndexError, FloatingPointError, ZeroD
 
 def add_arguments(parser):
     parser.add_argument("project", help="photolib-project JSON file (see docs/project-format.md)")
+    parser.add_argument("--snoop", action="store_true",
+                        help="iterative data snooping: remove the largest |w| beyond its critical value, re-adjust, "
+                             "repeat until none is left; the report lists each removal")
     add_output_arguments(parser)
 
 
@@ -41,7 +45,11 @@ def add_output_arguments(parser):
     parser.add_argument("--out", metavar="FILE", help="write the results as JSON, same ids as the input "
                                                       "(- for standard output)")
     parser.add_argument("--figures", metavar="DIR", help="write PNG figures into this folder")
-    parser.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    parser.add_argument("--html", metavar="FILE", help="write the report as one self-contained HTML page with "
+                                                       "the figures embedded, readable offline")
+    parser.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    parser.add_argument("-v", "--verbose", action="store_true",
+                        help="also print each step as it starts, with the time since the start (stderr)")
     parser.add_argument("--traceback", action="store_true", help=argparse.SUPPRESS)   # for bug reports
 
 
@@ -119,7 +127,8 @@ def read_input(reader, source, show_traceback=False):
 
 def plan(args, source):
     """The checked outputs of ``args`` (photolib.project.outputs.plan_outputs); OutputError when unusable."""
-    return plan_outputs({"--report": args.report, "--out": args.out}, figures=args.figures, protect=[source])
+    return plan_outputs({"--report": args.report, "--out": args.out, "--html": args.html}, figures=args.figures,
+                        protect=[source])
 
 
 def usage_error(exc):
@@ -134,7 +143,10 @@ def collect_outputs(plan_, report, result_dict, figures):
         contents["--report"] = report.to_markdown()
     if "--out" in plan_.files:
         contents["--out"] = format_json(result_dict())
-    return contents, (figures() if plan_.figures is not None else {})
+    drawn = figures() if plan_.figures is not None or "--html" in plan_.files else {}
+    if "--html" in plan_.files:
+        contents["--html"] = report.to_html(drawn)
+    return contents, (drawn if plan_.figures is not None else {})
 
 
 def write_all(source, plan_, contents, figures, args):
@@ -181,6 +193,23 @@ def finish(source, plan_, report, contents, figures, args):
     return 0 if args.quiet else print_stdout(report.to_text())
 
 
+class Stage:
+    """The step being computed (``text``, named when it fails); printed as it starts when verbose."""
+
+    def __init__(self, verbose=False):
+        self.verbose, self._text, self._start = verbose, "", time.perf_counter()
+
+    @property
+    def text(self):
+        return self._text
+
+    @text.setter
+    def text(self, value):
+        self._text = value
+        if self.verbose and value:
+            say(f"  [{time.perf_counter() - self._start:7.2f} s] {value}")
+
+
 def run_file(args, source, reader, what, describe, solve, outputs_of):
     """The run of ``adjust`` and ``orient``: plan the outputs, read, solve, report, write; the exit code.
 
@@ -197,7 +226,7 @@ def run_file(args, source, reader, what, describe, solve, outputs_of):
     if data is None:
         return code
     note(args.quiet, describe(data))
-    stage = SimpleNamespace(text="")
+    stage = Stage(verbose=getattr(args, "verbose", False) and not args.quiet)
     try:
         result, done = solve(data, stage)
     except Exception as exc:          # a valid file never crashes the program: report and exit 1
@@ -209,11 +238,6 @@ def run_file(args, source, reader, what, describe, solve, outputs_of):
     except Exception as exc:
         return fail(source, "the report", exc, args.traceback, "writing the report and figures")
     return finish(source, outputs, report, contents, figures, args)
-
-
-def needs_approximations(project):
-    """True when a photo has no approximate exterior orientation or a point no approximate coordinates."""
-    return any(p.exterior is None for p in project.photos) or any(q.approximate is None for q in project.points)
 
 
 def _bundle_figures(project, result):
@@ -230,30 +254,43 @@ def run(args):
                 f"{len(project.photo_coordinates)} photo coordinates, {len(project.control)} control items")
 
     def solve(project, stage):
-        options = project.options
         start = time.perf_counter()
-        start_report = None
-        stage.text = "setting up the bundle"
-        bundle = to_bundle(project)
-        if needs_approximations(project):
-            stage.text = ("finding the approximations (relative orientation, resection, intersection, "
-                          "absolute orientation)")
-            note(args.quiet, "  finding approximations the paper's way: relative orientation of the best pair, "
-                             "resections and intersections into one block, then one absolute orientation of "
-                             "the whole block with all its control")
-            start_report = bundle.initial_values()
-            note(args.quiet, f"  approximations found ({time.perf_counter() - start:.1f} s); adjusting")
-        stage.text = f"adjusting {len(project.photos)} photos and {len(project.points)} points"
-        result = call_with_progress(bundle.adjust, progress_printer(args.quiet),
-                                    datum=bundle_datum(options["datum"]),
-                                    max_iterations=options["max_iterations"], tolerance=options["tolerance"])
-        return (result, start_report), (f"  converged in {result.iterations} iterations "
-                                        f"({time.perf_counter() - start:.1f} s)" + _stalled_words(result))
+
+        def step(text):
+            stage.text = text
+            if text.startswith("finding the approximations"):
+                note(args.quiet, "  finding approximations the paper's way: relative orientation of the best pair, "
+                                 "resections and intersections into one block, then one absolute orientation of "
+                                 "the whole block with all its control")
+            elif text.startswith("adjusting") and needs_approximations(project):
+                note(args.quiet, f"  approximations found ({time.perf_counter() - start:.1f} s); adjusting")
+
+        if args.snoop:
+            snooping = snoop(project, progress=progress_printer(args.quiet), stage=step)
+            for r in snooping.removals:
+                note(args.quiet, f"  data snooping removed {r.label} ({r.component}, w = {r.w:.2f} beyond "
+                                 f"{r.critical:.2f})")
+            result, start_report = snooping.result, snooping.start
+        else:
+            snooping = None
+            result, start_report = adjust_project(project, progress_printer(args.quiet), step)
+        return (result, start_report, snooping), (f"  converged in {result.iterations} iterations "
+                                                  f"({time.perf_counter() - start:.1f} s)" + _stalled_words(result))
 
     def outputs_of(project, solved):
-        result, start_report = solved
-        return (bundle_report(project, result, start=start_report), lambda: bundle_result_sections(project, result),
-                lambda: _bundle_figures(project, result))
+        result, start_report, snooping = solved
+        if snooping is not None:
+            project = snooping.project
+        report = bundle_report(project, result, start=start_report)
+        if snooping is not None:
+            snooping_section(report, snooping, Display(project.units))
+
+        def result_dict():
+            out = bundle_result_sections(project, result)
+            if snooping is not None:
+                out["snooping"] = snooping_dict(snooping, Display(project.units))
+            return out
+        return report, result_dict, lambda: _bundle_figures(project, result)
 
     return run_file(args, source, read_project, "the adjustment", describe, solve, outputs_of)
 
