@@ -143,3 +143,15 @@ def test_a_project_in_pixels_with_a_shared_distorted_camera_validates_to_the_mm_
                                rtol=0, atol=1e-14)                    # metres: 1e-11 mm
     np.testing.assert_allclose([o.sigma for o in in_px.photo_coordinates],
                                [o.sigma for o in in_mm.photo_coordinates], rtol=1e-12)
+
+
+def test_the_documented_pixel_project_is_the_documented_mm_project():
+    text = (Path(__file__).resolve().parents[2] / "docs" / "project-format.md").read_text()
+    blocks = [json.loads(b.split("```", 1)[0]) for b in text.split("```json\n")[1:]
+              if b.lstrip().startswith("{") and '"photolib-project"' in b[:80] and "..." not in b.split("```", 1)[0]]
+    in_px = validate_project(next(b for b in blocks if "cameras" in b), "px")
+    in_mm = validate_project(next(b for b in blocks if "cameras" not in b), "mm")
+    assert [p.focal_length for p in in_px.photos] == pytest.approx([p.focal_length for p in in_mm.photos], rel=1e-8)
+    # the pixels are printed to 0.001 px (6 nm) and the mm to 0.1 um
+    np.testing.assert_allclose([o.xy for o in in_px.photo_coordinates], [o.xy for o in in_mm.photo_coordinates],
+                               rtol=0, atol=6e-8)
