@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 
+from ..model.kinds import KIND_TABLE
 from ..simultaneous.datum import MinimalConstraints
 from ..project.json_rows import JsonTable
 from .document import Display, Report, format_value, format_values, numeric_alignment
@@ -11,16 +12,23 @@ from .document import Display, Report, format_value, format_values, numeric_alig
 __all__ = ["bundle_report", "bundle_result_dict", "bundle_result_sections"]
 
 
-def observation_unit(condition, component):
-    """The unit ("length", "photo", "angle") of an observed component of a condition."""
-    if condition == "collinearity":
+def value_unit(kind):
+    """The unit ("length" or "angle") of a control kind's observed value: the kinds table's ``unit``
+    (photolib.model.kinds; coordinates are lengths)."""
+    unit = KIND_TABLE[kind].unit if kind in KIND_TABLE else None
+    return "angle" if unit == "angle" else "length"
+
+
+def observation_unit(observation, component):
+    """The unit ("photo", "length", "angle") of an observed component of an observation group
+    (photolib.adjust.statistics): photo coordinates; an observed exterior orientation's angles, then
+    lengths; every other the value unit of its control kind (:func:`value_unit`)."""
+    if observation.condition == "collinearity":
         return "photo"
-    if condition == "angle":
-        return "angle"
-    if condition == "observed_exterior":
+    if observation.condition == "observed_exterior":
         index = int(component.rsplit("[", 1)[1].rstrip("]")) if "[" in component else 3
         return "angle" if index < 3 else "length"
-    return "length"
+    return value_unit(observation.kind)
 
 
 EXTERIOR_NAMES = ("omega", "phi", "kappa", "X", "Y", "Z")
@@ -222,7 +230,7 @@ def _control_section(report, project, result, show):
         points = _point_list(item.points)
         if item.name in observed:
             for o, i, c, component in observed[item.name]:
-                unit = observation_unit(o.condition, component)
+                unit = observation_unit(o, component)
                 rows.append([item.name, item.kind, points, with_unit(show, unit, o.observed[i, c]),
                              with_unit(show, unit, o.residuals[i, c], 3), f"{o.redundancy_numbers[i, c]:.3f}",
                              f"{o.w[i, c]:+.2f}"])
@@ -271,7 +279,7 @@ def _blunder_section(report, project, result, show, largest):
                      f"MDB = minimal detectable bias at power {st.beta0}.")
     table = []
     for _, o, i, c in rows[:largest]:
-        unit = observation_unit(o.condition, o.components[c])
+        unit = observation_unit(o, o.components[c])
         flag = "BLUNDER?" if abs(o.w[i, c]) > st.critical_w else ""
         table.append([o.kind, o.labels[i], o.components[c], with_unit(show, unit, o.residuals[i, c], 3),
                       with_unit(show, unit, o.sigma[i, c], 3), f"{o.redundancy_numbers[i, c]:.3f}",
@@ -456,7 +464,7 @@ def _observation_rows(project, result, show):
             for c, component in enumerate(o.components):
                 if not real[i, c]:
                     continue
-                unit = observation_unit(o.condition, component)
+                unit = observation_unit(o, component)
                 control_rows.append({"name": label, "type": o.kind, "component": component,
                                      "observed": show.convert(unit, o.observed[i, c]),
                                      "residual": show.convert(unit, o.residuals[i, c]),

@@ -4,7 +4,7 @@ import numpy as np
 from ..adjust.statistics import variance_test
 from ..generated.sequential import absolute_control
 from ..model.geometry import PARAMETERS
-from .bundle import count_kinds, with_unit
+from .bundle import count_kinds, value_unit, with_unit
 from .document import Display, Report, format_value
 
 __all__ = ["orientation_report"]
@@ -34,10 +34,9 @@ def transformed_points(model, result):
 
 
 def _label_unit(model, label):
-    """Unit of an observed-value residual labelled ``name`` or ``name.X``."""
+    """Unit of an observed-value residual labelled ``name`` or ``name.X``: its kind's (report.bundle.value_unit)."""
     kinds = {item.name: item.kind for item in model.control}
-    kind = kinds.get(label, kinds.get(label.rsplit(".", 1)[0], "distance"))
-    return "angle" if kind.endswith("angle") else "length"
+    return value_unit(kinds.get(label, kinds.get(label.rsplit(".", 1)[0], "distance")))
 
 
 def orientation_report(model, result, largest=10, critical=3.29):

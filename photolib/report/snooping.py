@@ -111,7 +111,7 @@ def snoop(project, alpha=FAMILY_ALPHA, max_removals=50, progress=None, stage=Non
             return Snooping(current, result, start, removals, critical, tested)
         o, i, c = found
         removals.append(Removal(len(removals) + 1, o.kind, o.labels[i], o.components[c], float(o.w[i, c]),
-                                float(o.mdb[i, c]), observation_unit(o.condition, o.components[c]), critical))
+                                float(o.mdb[i, c]), observation_unit(o, o.components[c]), critical))
         current = _without(current, o, i)
 
 
