@@ -1,5 +1,9 @@
 """Model coordinates and the closed forms of the sequential cases: item-aware plane, line, sphere and
-circle fits, levelling from the vertical, trace and parallel angles (Eq. (5)-(25))."""
+circle fits, levelling from the vertical, trace and parallel angles (Eq. (5)-(25)).
+
+The sphere and circle fits (:func:`sphere_fit`, :func:`circle_fit`) are the one checked fit of each shape
+of both systems: the bundle's start values (photolib.simultaneous.bundle_terms) are theirs, written as
+the shape parameters of Eq. (50) and (53)."""
 import math
 
 import numpy as np
@@ -58,6 +62,11 @@ def fit_each(items, kinds, min_points, fit, lookup, sigma):
     return vectors, noise
 
 
+def _label(item):
+    """The words that name ``item`` in an error: a ControlItem's label, or the label itself."""
+    return getattr(item, "label", item)
+
+
 def plane_fit(P, item, sigma=None):
     """Unit normal of the plane through points P (n, 3), and its angular noise (geometry.fit_plane).
 
@@ -69,9 +78,9 @@ def plane_fit(P, item, sigma=None):
     sv = fit.singular_values
     tol = max(1e-9 * sv[0], 3.0 * (sigma or 0.0) * math.sqrt(len(P)))
     if sv[0] <= tol:
-        raise ControlError(f"{item.label}: the points coincide and define no plane")
+        raise ControlError(f"{_label(item)}: the points coincide and define no plane")
     if sv[1] <= tol:
-        raise ControlError(f"{item.label}: the points are collinear and do not define a plane")
+        raise ControlError(f"{_label(item)}: the points are collinear and do not define a plane")
     noise = (sigma or 0.0) / sv[1]
     return fit.normal, noise
 
@@ -89,11 +98,18 @@ def line_fit(P, item, sigma=None):
 
 
 def sphere_fit(P, item):
-    """Centre and radius of the sphere through P (algebraic fit of Eq. (50), geometry.fit_sphere)."""
+    """Centre and radius of the sphere through P (algebraic fit of Eq. (50), geometry.fit_sphere).
+
+    ``item`` (a ControlItem, or its label) is named when the points are fewer than four, coincide or
+    lie on a plane.
+    """
+    P = np.asarray(P, dtype=float)
+    if len(P) < 4:
+        raise ControlError(f"{_label(item)}: {len(P)} points are too few: a sphere needs at least 4")
     try:
         fit = geometry.fit_sphere(P)
     except geometry.GeometryError as error:
-        raise ControlError(f"{item.label}: {error}") from None
+        raise ControlError(f"{_label(item)}: {error}") from None
     return fit.centre, fit.radius
 
 
@@ -101,7 +117,7 @@ def circle_fit(P, item, sigma=None):
     """Centre, radius and normal of the circle through P (:func:`photolib.model.geometry.fit_circle`).
 
     The plane fit checks, with the noise ``sigma``, that the points are not
-    on a line, and names the item when they are.
+    on a line, and names ``item`` (a ControlItem, or its label) when they are.
     """
     normal, _ = plane_fit(P, item, sigma)
     circle = geometry.fit_circle(P)

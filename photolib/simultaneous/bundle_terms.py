@@ -16,6 +16,7 @@ from .. import conditions
 from ..adjust import errors, terms as adj
 from ..model import geometry
 from ..model.control import ControlError
+from ..sequential.closed_forms import circle_fit, sphere_fit
 
 __all__ = ["BundleError", "PHOTO_COORDINATES", "fit_sphere", "fit_circle",
     "onto_shape"]
@@ -32,29 +33,17 @@ class BundleError(errors.InputError):
 
 
 def fit_sphere(points, label="sphere"):
-    """(a, b, c, d) of Eq. (50) by linear least squares: X^2+Y^2+Z^2 = 2aX + 2bY + 2cZ + d.
-
-    Solved in the given coordinates (:func:`photolib.model.geometry.fit_sphere` with
-    ``normalise=False``); at least four points, not on a plane.
-    """
-    P = np.asarray(points, dtype=float)
-    s = np.linalg.svd(P - P.mean(axis=0), compute_uv=False) if len(P) >= 3 else np.zeros(3)
-    if len(P) < 4 or s[2] < 1e-9 * s[0]:
-        raise ControlError(f"{label}: the points lie on a plane (or are too few): they define no sphere")
-    return geometry.fit_sphere(P, normalise=False).coefficients
+    """(a, b, c, d) of Eq. (50), X^2+Y^2+Z^2 = 2aX + 2bY + 2cZ + d: the sphere fit of both systems
+    (:func:`photolib.sequential.closed_forms.sphere_fit`, naming ``label``), as the shape parameters."""
+    centre, radius = sphere_fit(points, label)
+    return np.r_[centre, radius ** 2 - centre @ centre]
 
 
 def fit_circle(points, label="circle"):
-    """(X0, Y0, Z0, R) of Eq. (53): plane by SVD, then the algebraic circle fit in that plane.
-
-    :func:`photolib.model.geometry.fit_circle`; at least three points, not on a line.
-    """
-    P = np.asarray(points, dtype=float)
-    s = geometry.principal_axes(P).singular_values
-    if len(P) < 3 or s[1] < 1e-9 * s[0]:
-        raise ControlError(f"{label}: the points lie on a line (or are too few): they define no circle")
-    circle = geometry.fit_circle(P)
-    return np.r_[circle.centre, circle.radius]
+    """(X0, Y0, Z0, R) of Eq. (53): the circle fit of both systems (the plane, then the algebraic circle in
+    it: :func:`photolib.sequential.closed_forms.circle_fit`, naming ``label``), as the shape parameters."""
+    centre, radius, _ = circle_fit(np.asarray(points, dtype=float), label)
+    return np.r_[centre, radius]
 
 
 def onto_shape(params, s, shape_refs):

@@ -7,6 +7,7 @@ from photolib.adjust.layout import Layout
 from photolib.simultaneous.bundle import Bundle
 from photolib.simultaneous.bundle_terms import BundleError, fit_circle, fit_sphere
 from photolib.model.control import ControlError, ControlItem
+from photolib.sequential.closed_forms import circle_fit, sphere_fit
 from photolib.simulation.mission import simulate_mission
 
 
@@ -420,3 +421,20 @@ def test_angle_statistics_report_each_kind():
     from photolib.plots.bundle import KIND_COLOURS
     from photolib.model.kinds import KINDS
     assert all(k in KIND_COLOURS for k in KINDS + ("photo coordinates",))
+
+
+def test_one_sphere_fit_and_one_circle_fit_for_both_systems():
+    """The bundle's start values are the sequential system's checked fits, written as shape parameters."""
+    rng = np.random.default_rng(5)
+    centre, radius = np.array([30.0, -12.0, 4.0]), 0.6
+    u = rng.normal(size=(8, 3))
+    pts = centre + radius * u / np.linalg.norm(u, axis=1, keepdims=True)
+    c, r = sphere_fit(pts, "boulder")
+    np.testing.assert_array_equal(fit_sphere(pts, "boulder"), np.r_[c, r ** 2 - c @ c])
+    t = rng.uniform(0, 2 * np.pi, 7)
+    e1 = np.array([1.0, 0.0, 0.05]) / np.linalg.norm([1.0, 0.0, 0.05])
+    rim = centre + 2.5 * (np.outer(np.cos(t), e1) + np.outer(np.sin(t), [0.0, 1.0, 0.0]))
+    c, r, _ = circle_fit(rim, "rim")
+    np.testing.assert_array_equal(fit_circle(rim, "rim"), np.r_[c, r])
+    with pytest.raises(ControlError, match="boulder: 3 points are too few"):
+        fit_sphere(pts[:3], "boulder")
