@@ -415,11 +415,35 @@ def cofactor_of_conditions(A, q):
     The sequential problems are small (tens to hundreds of conditions): a
     multi-threaded BLAS product there costs more in starting its threads
     than in arithmetic on a busy machine, so small ones are summed by
-    einsum in one thread.
+    einsum in one thread.  Larger ones are sparse (a condition involves
+    the few observations of one instance): their products are summed over
+    the observations two conditions share (:func:`_sparse_cofactor`).
     """
-    if A.shape[0] ** 2 * A.shape[1] > 2e7:
+    if A.shape[0] ** 2 * A.shape[1] <= 2e7:
+        return np.einsum("ik,jk->ij", A * q, A)
+    return _sparse_cofactor(A, q)
+
+
+SPARSE_PAIRS = 10_000_000      # at most this many products summed sparsely (their index arrays fit in memory)
+
+
+def _sparse_cofactor(A, q):
+    """A Q A^T summed observation by observation: q_k A_ik A_jk of every pair (i, j) of conditions involving k.
+
+    Falls back to the dense product when the pairs would outnumber the
+    dense product's terms or SPARSE_PAIRS (observations in very many conditions).
+    """
+    m = A.shape[0]
+    k, i = np.nonzero(A.T)                          # the entries (i, k) of A, observation by observation
+    counts = np.bincount(k, minlength=A.shape[1])
+    per = counts[k]                                 # conditions sharing each entry's observation
+    if int(per.sum()) > min(A.size * m // 8, SPARSE_PAIRS):
         return (A * q) @ A.T
-    return np.einsum("ik,jk->ij", A * q, A)
+    left = np.repeat(np.arange(len(k)), per)        # each entry with every entry of its observation
+    first = np.cumsum(counts)[k] - per              # the first entry of that observation
+    right = np.repeat(first, per) + np.arange(len(left)) - np.repeat(np.cumsum(per) - per, per)
+    products = (A[i, k] * q[k])[left] * A[i[right], k[right]]
+    return np.bincount(i[left] * m + i[right], weights=products, minlength=m * m).reshape(m, m)
 
 
 def condition_blocks(M):

@@ -5,7 +5,8 @@ import itertools
 
 import numpy as np
 
-from ..adjust.dense import Assembly, Observations, cofactor_of_conditions, gauss_helmert, weight_of_conditions
+from ..adjust.dense import (Assembly, Observations, cofactor_of_conditions, condition_blocks, gauss_helmert,
+                            weight_of_conditions)
 from ..adjust.errors import AdjustmentError
 from ..adjust.linalg import independent_rows, minimum_norm_solve
 from ..generated.sequential import absolute_control
@@ -19,6 +20,7 @@ __all__ = ["DEFAULTS", "PRIORITY"]
 DEFAULTS = {"s": 1.0, "omega": 0.0, "phi": 0.0, "kappa": 0.0, "Cx": 0.0, "Cy": 0.0, "Cz": 0.0}
 PRIORITY = ("s", "Cx", "Cy", "Cz", "kappa", "phi", "omega")
 MAX_STD = 0.1       # a direction known worse than this (rad, relative scale, control size) counts as free
+BLOCKWISE_ROWS = 200    # more conditions than this are tested for repeats block by block
 RULE = ("undetermined parameters held at s = 1, omega = phi = kappa = 0, C = 0 (first feasible set in the "
         "order s, Cx, Cy, Cz, kappa, phi, omega); 'conditional' parameters are solved given the held ones")
 
@@ -271,10 +273,30 @@ def _solve(problem, x0, v, up, notes, at=None):
                               f"choice of held parameters fits the data ({exc})") from None
 
 
+def independent_conditions(A, variances):
+    """photolib.adjust.linalg.independent_rows, block by block of the conditions linked by shared observations.
+
+    Conditions that share no observation cannot repeat one another (their
+    rows of A Q^(1/2) are orthogonal), so each block of linked conditions
+    is tested in order on its own, on the observations it involves: the
+    same decisions, without the Gram-Schmidt basis of all conditions.
+    Up to BLOCKWISE_ROWS conditions the one test of them all is quicker.
+    """
+    if len(A) <= BLOCKWISE_ROWS:
+        return independent_rows(A, variances)
+    involved = (A != 0).astype(float)
+    keep = np.zeros(len(A), bool)
+    for blocks in condition_blocks(cofactor_of_conditions(involved, np.ones(A.shape[1]))):
+        for rows in blocks:
+            columns = np.flatnonzero(involved[rows].any(axis=0))
+            keep[rows] = independent_rows(A[np.ix_(rows, columns)], variances[columns])
+    return keep
+
+
 def dependent_rows_note(problem, x0):
     """Drop conditions that repeat others (e.g. a deck plane and a deck edge both give Z4 - Z1 = 0)."""
     F, A, B, items = problem.assemble(x0)
-    keep = independent_rows(A, problem.obs.variances)
+    keep = independent_conditions(A, problem.obs.variances)
     if keep.all():
         return None
     problem.rows = keep

@@ -187,3 +187,20 @@ def test_the_general_orientation_on_every_kind_assembles_as_the_reference(record
     assert len(recorded) >= 3 and any(rotation is not None for *_, rotation, _ in recorded)   # both forms
     for terms, x, l, rows, rotation, out in recorded:
         assert _agree(out, _per_instance(terms, x, l, rows, rotation))
+
+
+@pytest.mark.parametrize("shared", [False, True])
+def test_the_cofactor_of_many_sparse_conditions_is_the_dense_product(shared):
+    """A Q A^T summed over the shared observations (or densely when one observation is in every condition)."""
+    rng = np.random.default_rng(5)
+    m, n = 400, 900
+    A = np.zeros((m, n))
+    for i in range(m):                                   # each condition involves a few observations
+        A[i, rng.choice(n, 6, replace=False)] = rng.standard_normal(6)
+    if shared:
+        A[:, 0] = rng.standard_normal(m)
+    q = rng.uniform(0.0, 2.0, n) * (rng.random(n) > 0.1)      # some exact observations
+    M = dense.cofactor_of_conditions(A, q)
+    want = (A * q) @ A.T
+    np.testing.assert_allclose(M, want, rtol=0.0, atol=1e-14 * np.abs(want).max())
+    np.testing.assert_array_equal(M != 0, want != 0)    # the blocks of conditions: only shared observations link
