@@ -28,7 +28,8 @@ class Terminated(BaseException):
 
 def _subcommands():
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
-        yield info.name, importlib.import_module(f"{commands.__name__}.{info.name}")
+        module = importlib.import_module(f"{commands.__name__}.{info.name}")
+        yield getattr(module, "NAME", info.name), module     # NAME: a subcommand named by a keyword ("import")
 
 
 EXIT_CODES = """exit codes:
