@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.photolib-installed
 
-.PHONY: tour test book book-figures lab codegen benchmark clean-venv
+.PHONY: tour test book book-figures student lab codegen benchmark clean-venv
 
 # `make test` and `make tour` must leave the working tree as they found it: `git status --porcelain`
 # after the run must equal the one before (a developer's own local changes are allowed, new ones
@@ -46,6 +46,13 @@ book-figures: $(STAMP)  ## re-execute every notebook in place and the tour, figu
 # with the short and the full track, a glossary with the notation table and the references.
 book: $(STAMP)      ## render the book to a static site in build/book/ (index.html), readable offline
 	$(PY) -m photolib.book.site build/book
+
+# Student copies: every notebook with the cells tagged `solution` emptied and all outputs cleared
+# (photolib/book/student.py); like `make test` it must leave git status as it found it.
+student: $(STAMP)   ## student copies of the book in build/student/: solutions emptied, outputs cleared
+	$(guard_start)
+	$(PY) -m photolib.book.student notebooks build/student
+	$(guard_check)
 
 lab: $(STAMP)       ## open the book
 	$(PY) -m jupyter lab notebooks
