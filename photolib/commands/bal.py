@@ -66,6 +66,9 @@ def run(args):
     except OSError as error:                 # --out or --json cannot be written
         print(f"error: cannot write {error.filename}: {error.strerror}", file=sys.stderr)
         return 2
+    except ValueError as error:              # the problem is too large for the dense reduced matrix
+        print(f"error: {args.problem}: {error}", file=sys.stderr)
+        return 1
     print(f"final cost {stats['final_cost']:.6e} after {stats['iterations']} iterations ({stats['stop']}); "
           f"{stats['seconds']:.1f} s, peak {stats['peak_MB']:.0f} MB"
           + (f"; solution written to {args.out}" if args.out else ""), flush=True)

@@ -27,6 +27,7 @@ CAMERA_UNKNOWNS = 9
 DIAGONAL_RANGE = (1e-6, 1e32)       # clip of diag(J^T J) in the damping (as Ceres)
 ROUNDING_PIXELS = 1e-9              # an RMS residual this small is exact (f ~ 1e3 px, 1e-12 relative)
 MAX_DAMPING = 1e12                  # no step of the damped equations decreases the cost any more
+MAX_REDUCED_BYTES = 2e9             # the reduced camera matrix is dense: up to ~5,000 cameras
 PAIR_CHUNK = 40000                  # observation pairs per chunk of the reduced matrix (memory)
 
 
@@ -174,6 +175,10 @@ def _predicted_decrease(problem, F, A, B, dc, dp):
 
 def adjust_bal(problem, iterations=100, damping=1e-4, tolerance=1e-7, progress=None):
     """Adjust a BAL problem (f, k1, k2 free per camera); ``progress(BALIteration)`` after each iteration."""
+    n_cameras = len(problem.cameras)
+    if 8 * (CAMERA_UNKNOWNS * n_cameras) ** 2 > MAX_REDUCED_BYTES:
+        raise ValueError(f"{n_cameras} cameras: the dense reduced camera matrix would need "
+                         f"{8 * (CAMERA_UNKNOWNS * n_cameras) ** 2 / 1e9:.1f} GB (at most {MAX_REDUCED_BYTES / 1e9:g} GB)")
     layout = _Layout(problem)
     start = time.perf_counter()
     F, A, B = evaluate(problem)
@@ -183,13 +188,17 @@ def adjust_bal(problem, iterations=100, damping=1e-4, tolerance=1e-7, progress=N
         progress(BALIteration(0, cost, damping, True, 0.0))
     blocks = _normal_blocks(problem, F, A, B, layout)
     for k in range(1, iterations + 1):
-        dc, dp = _reduced_step(problem, layout, blocks, damping)
-        trial = _moved(problem, dc, dp)
-        F_trial, A_trial, B_trial = evaluate(trial)
-        trial_cost = cost_of(F_trial)
-        predicted = _predicted_decrease(problem, F, A, B, dc, dp)
-        rho = (cost - trial_cost) / predicted if predicted > 0 else -1.0
-        accepted = bool(np.isfinite(trial_cost) and rho > 0)
+        try:
+            dc, dp = _reduced_step(problem, layout, blocks, damping)
+        except np.linalg.LinAlgError:           # singular at this damping: damp more
+            dc = None
+        if dc is not None:
+            trial = _moved(problem, dc, dp)
+            F_trial, A_trial, B_trial = evaluate(trial)
+            trial_cost = cost_of(F_trial)
+            predicted = _predicted_decrease(problem, F, A, B, dc, dp)
+        rho = (cost - trial_cost) / predicted if dc is not None and predicted > 0 else -1.0
+        accepted = bool(dc is not None and np.isfinite(trial_cost) and rho > 0)
         if accepted:
             decrease = cost - trial_cost
             problem, F, A, B, cost = trial, F_trial, A_trial, B_trial, trial_cost

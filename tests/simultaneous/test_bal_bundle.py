@@ -81,3 +81,14 @@ def test_a_slice_of_the_ladybug_problem():
     assert solution.cost < 0.01 * solution.initial_cost
     assert np.sqrt(2 * solution.cost / keep.sum()) < 1.0      # RMS below a pixel per coordinate
     assert solution.iterations == len(solution.history) <= 15
+
+
+def test_a_camera_without_observations_and_one_ray_points_are_damped_not_singular():
+    _, problem = simulated_bal_problem(cameras=4, points=20)
+    problem = perturbed(problem)
+    keep = (problem.camera_index != 3) & ~((problem.point_index < 3) & (problem.camera_index > 0))
+    sparse = replace(problem, camera_index=problem.camera_index[keep], point_index=problem.point_index[keep],
+                     observations=problem.observations[keep])
+    solution = adjust_bal(sparse, iterations=10)
+    assert np.isfinite(solution.cost) and solution.cost < solution.initial_cost
+    np.testing.assert_allclose(solution.problem.cameras[3], sparse.cameras[3], atol=1e-6)   # unobserved: stays
