@@ -61,8 +61,8 @@ def singular_values_plot(rows, ax=None, floor=1e-17, rtol=1e-8):
     ax.set_yticks(range(len(rows)), [r["case"] for r in rows], fontsize=8)
     ax.invert_yaxis()
     ax.axvspan(floor / 3, 1e-8, color="0.92", zorder=0)
-    ax.text(1e-12, 1.0, "free (numerically zero): one cross each", fontsize=8,
-            ha="center", va="bottom", transform=ax.get_xaxis_transform())  # x in data units, y on top of the axes
+    ax.text(1e-12, 0.01, "free (numerically zero): one cross each", fontsize=8, ha="center", va="bottom",
+            transform=ax.get_xaxis_transform())  # x in data units, y at the foot of the axes, below the last row
     ax.set_xlabel("singular value (per unit coordinate sigma, control-size units)")
     ax.grid(axis="x", alpha=0.3)
     return ax
