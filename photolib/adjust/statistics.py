@@ -273,6 +273,20 @@ def _observed_values(term):
     return np.concatenate([a.observed_values(term.n) for a in term.observed if a.sigma is not None], axis=1)
 
 
+def _condition_cofactors(lt, layout, solution):
+    """h = B Q_xx B^T (N, r, r) of each instance of a linearized term, from the cofactor blocks it touches.
+
+    Pairs of unknown blocks (a, b) and (b, a) give transposed products: each is formed once.
+    """
+    refs = [layout.ref(u) for u in lt.term.unknowns]
+    h = 0.0
+    for a, (ra, Ja) in enumerate(zip(refs, lt.J)):
+        for b in range(a, len(refs)):
+            product = Ja @ solution.cofactor(ra, refs[b]) @ np.swapaxes(lt.J[b], 1, 2)
+            h = h + (product if a == b else product + np.swapaxes(product, 1, 2))
+    return h
+
+
 def compute(iteration, alpha=0.05, alpha0=0.001, beta0=0.80):
     """Statistics of an :class:`~photolib.adjust.iterate.IterationResult`.
 
@@ -286,15 +300,10 @@ def compute(iteration, alpha=0.05, alpha0=0.001, beta0=0.80):
     for lt, v in zip(lin.terms, residuals):
         if lt.W is None:
             continue
-        refs = [L.ref(u) for u in lt.term.unknowns]
-        h = 0.0
-        for ra, Ja in zip(refs, lt.J):
-            for rb, Jb in zip(refs, lt.J):
-                Qab = solution.cofactor(ra, rb)
-                h = h + np.einsum("nra,nab,nsb->nrs", Ja, Qab, Jb)
+        h = _condition_cofactors(lt, L, solution)
         WAQ = lt.W @ (lt.A * lt.Q[:, None, :])                    # (N, r, n_l)
         middle = np.linalg.inv(lt.W) - h
-        Qvv_diag = np.einsum("nrl,nrs,nsl->nl", WAQ, middle, WAQ)
+        Qvv_diag = np.sum(WAQ * (middle @ WAQ), axis=1)           # the diagonal of each instance's block
         sigma = np.sqrt(lt.Q)
         r = Qvv_diag / lt.Q
         with np.errstate(divide="ignore", invalid="ignore"):

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..model.geometry import PARAMETER_SYMBOLS, PARAMETERS, fit_line
 from ..model.rotation import rotation_kappa
-from ..plots.common import BookError, axes_or_new as _axes
+from ..plots.common import BookError, axes_or_new as _axes, draw_standard_normal
 
 __all__ = ["STATUS_COLOURS", "plot_lines_scene",
     "plot_residuals", "plot_normalised_errors", "plot_fixed_rotations", "plot_single_rotation",
@@ -110,14 +110,8 @@ def plot_normalised_errors(z, labels, ax=None, bins=None, title=None):
     for k, label in enumerate(labels):
         ax.hist(np.clip(z[:, k], -3.99, 3.99), bins=bins, density=True, histtype="step", lw=1.8,
                 color=f"C{k}", label=f"{label}: mean z² = {np.mean(z[:, k] ** 2):.2f}")
-    t = np.linspace(-4.0, 4.0, 200)
-    ax.plot(t, np.exp(-t * t / 2) / math.sqrt(2 * math.pi), color="black", lw=1.0, ls="--", label="N(0, 1)")
-    ax.set_xlabel("(recovered − true) / reported standard deviation")
-    ax.set_ylabel("density")
-    ax.legend(fontsize=7)
-    if title:
-        ax.set_title(title, fontsize=10)
-    return ax
+    return draw_standard_normal(ax, "(recovered − true) / reported standard deviation", title=title, legend_size=7,
+                                color="black", lw=1.0, ls="--")
 
 
 # --------------------------------------------------------------------------- fixed rotations in plan

@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 import numpy as np
 
-from ..plots.common import BookError, axes_or_new as _axes
+from ..plots.common import BookError, axes_or_new as _axes, draw_standard_normal
 
 __all__ = ["DISTANCE_COLOURS", "distance_kind", "plot_known_distances",
     "plot_scale_estimates", "plot_precision_curves", "plot_redundancy", "plot_point_residuals",
@@ -196,16 +196,10 @@ def plot_z_scores(z, ax=None, bins=24, title=None):
     edges = np.linspace(-4.0, 4.0, bins + 1)
     ax.hist(np.clip(z, -4.0, 4.0), bins=edges, density=True, color="tab:blue", alpha=0.6,
             label=f"{z.size} normalized errors")
-    t = np.linspace(-4.0, 4.0, 200)
-    ax.plot(t, np.exp(-t ** 2 / 2) / np.sqrt(2 * np.pi), color="k", lw=1.5, label="standard normal")
     ax.axvspan(-4.0, -3.0, color="tab:red", alpha=0.08)
     ax.axvspan(3.0, 4.0, color="tab:red", alpha=0.08)
-    ax.set_xlabel("(estimate - truth) / standard deviation")
-    ax.set_ylabel("density")
-    ax.legend(fontsize=8)
-    if title:
-        ax.set_title(title, fontsize=10)
-    return ax
+    return draw_standard_normal(ax, "(estimate - truth) / standard deviation", label="standard normal", title=title,
+                                color="k", lw=1.5)
 
 
 # --------------------------------------------------------------------------- planes in 3D

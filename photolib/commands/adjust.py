@@ -19,8 +19,8 @@ import numpy as np
 from ..cli import BROKEN_PIPE, say, silence_stdout
 from ..project.checks import ProjectError
 from ..project.adjustment import adjust_project, needs_approximations
-from ..project.files import format_json, read_project
-from ..project.outputs import OutputError, plan_outputs, write_planned
+from ..project.files import format_json_chunks, read_project
+from ..project.outputs import STDOUT, OutputError, plan_outputs, write_planned
 from ..report.bundle import bundle_report, bundle_result_sections, stalled
 from ..report.document import Display
 from ..report.snooping import snoop, snooping_dict, snooping_section
@@ -141,8 +141,9 @@ def collect_outputs(plan_, report, result_dict, figures):
     contents = {}
     if "--report" in plan_.files:
         contents["--report"] = report.to_markdown()
-    if "--out" in plan_.files:
-        contents["--out"] = format_json(result_dict())
+    if "--out" in plan_.files:                 # a file gets the text in pieces: no second copy of a large result
+        pieces = format_json_chunks(result_dict())
+        contents["--out"] = "".join(pieces) if plan_.files["--out"] == STDOUT else list(pieces)
     drawn = figures() if plan_.figures is not None or "--html" in plan_.files else {}
     if "--html" in plan_.files:
         contents["--html"] = report.to_html(drawn)

@@ -19,7 +19,7 @@ from ..model.rotation import rotation_about_line, rotation_kappa, rotation_omega
 
 __all__ = ["FIGURE_DPI", "FIGURE_SIZE", "AXIS_COLOURS", "FIGURES_DIR_VARIABLE", "PlottingError",
     "book_figures_dir", "save_figure", "draw_axes", "draw_angle_arc", "plot_rotation_axes", "draw_points",
-    "draw_circle", "draw_sphere", "draw_ellipses", "plot_error_bars"]
+    "draw_circle", "draw_sphere", "draw_ellipses", "plot_error_bars", "draw_standard_normal"]
 
 FIGURE_DPI = 150
 FIGURE_SIZE = (8.0, 6.0)          # inches, the default size of a saved figure
@@ -288,3 +288,16 @@ def draw_ellipses(ax, centres, half_axes, angles, exaggeration=1.0, **style):
     for centre, half, angle in zip(centres, half_axes, angles):
         ax.add_patch(Ellipse(centre[:2], 2 * exaggeration * half[1], 2 * exaggeration * half[0], angle=angle,
                              fill=False, **style))
+
+
+def draw_standard_normal(ax, xlabel, label="N(0, 1)", title=None, legend_size=8, **style):
+    """The standard normal density over [-4, 4] on a histogram of normalized errors, with the axis
+    labels, the legend and the title (``style``: the line's colour, width, ...)."""
+    t = np.linspace(-4.0, 4.0, 200)
+    ax.plot(t, np.exp(-t * t / 2) / np.sqrt(2 * np.pi), label=label, **style)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("density")
+    ax.legend(fontsize=legend_size)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return ax

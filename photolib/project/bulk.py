@@ -1,23 +1,62 @@
-"""The photo coordinates of a project file checked as columns: the common, valid case in one pass.
+"""The points and photo coordinates of a project file checked as columns: the common, valid case in one pass.
 
 A network of 200,000 photo coordinates checked field by field
 (photolib.project.validate) spends seconds on the checks alone.
 :func:`photo_coordinates` checks the whole section at once (every entry an
 object of known fields, known photo and point ids, numbers of the allowed
 magnitude, standard deviations in :data:`SIGMA_RANGE`, no measurement
-twice) and returns the validated measurements; if anything at all is
-unusual it returns None, and the field-by-field validation runs instead,
-which names every problem.  Both give the same measurements.
+twice) and returns the validated measurements, :func:`points` the same for
+the object points (valid unique ids, approximations of three numbers);
+if anything at all is unusual they return None, and the field-by-field
+validation runs instead, which names every problem.  Both give the same
+content.
 """
 import numpy as np
 
-from .checks import COMMENT_KEYS, MAX_MAGNITUDE, SIGMA_RANGE
-from .format import PHOTO_COORDINATE_FIELDS, PhotoCoordinate
+from .checks import COMMENT_KEYS, MAX_ID_LENGTH, MAX_MAGNITUDE, SIGMA_RANGE
+from .format import PHOTO_COORDINATE_FIELDS, POINT_FIELDS, ObjectPoint, PhotoCoordinate
 
-__all__ = ["photo_coordinates"]
+__all__ = ["photo_coordinates", "points"]
 
 NUMBER_TYPES = {int, float}
 ALLOWED_FIELDS = frozenset(PHOTO_COORDINATE_FIELDS + COMMENT_KEYS)
+ALLOWED_POINT_FIELDS = frozenset(POINT_FIELDS + COMMENT_KEYS)
+
+
+def points(raw, to_m):
+    """(ObjectPoints, {id: position}, [(position, entry) with control]) of a valid section, or None.
+
+    The ``control`` of a point is left to the caller (photolib.project.control_fields
+    checks it field by field: control points are few).
+    """
+    if not isinstance(raw, list) or not raw:
+        return None
+    if not all(type(r) is dict for r in raw) or not all(r.keys() <= ALLOWED_POINT_FIELDS for r in raw):
+        return None
+    try:
+        ids = [r["id"] for r in raw]
+    except KeyError:
+        return None
+    if not _valid_ids(ids) or len(set(ids)) != len(ids):
+        return None
+    given = [r.get("approximate") for r in raw]
+    listed = [a for a in given if a is not None]
+    if not all(type(a) is list and len(a) == 3 for a in listed):
+        return None
+    approximate = _numbers([c for a in listed for c in a]) if listed else np.zeros(0)
+    if approximate is None:
+        return None
+    coordinates = iter((approximate.reshape(-1, 3) * to_m).tolist())
+    out = [ObjectPoint(pid, None if a is None else tuple(next(coordinates)), i)
+           for i, (pid, a) in enumerate(zip(ids, given))]
+    with_control = [(i, r) for i, r in enumerate(raw) if r.get("control") is not None]
+    return out, {pid: i for i, pid in enumerate(ids)}, with_control
+
+
+def _valid_ids(ids):
+    """True when every id is a non-empty printable string of at most MAX_ID_LENGTH (checks.id_problem)."""
+    return (all(type(i) is str for i in ids) and all(map(str.isprintable, ids))
+            and 0 < min(map(len, ids)) and max(map(len, ids)) <= MAX_ID_LENGTH)
 
 
 def photo_coordinates(raw, photo_to_m, photo_ids, point_ids):
@@ -42,9 +81,10 @@ def photo_coordinates(raw, photo_to_m, photo_ids, point_ids):
     sigma_m = sigma * photo_to_m
     if not (np.all(sigma > 0) and np.all(sigma_m >= SIGMA_RANGE[0]) and np.all(sigma_m <= SIGMA_RANGE[1])):
         return None
-    xy = (np.column_stack([x, y]) * photo_to_m).tolist()
-    return [PhotoCoordinate(photo, point, tuple(c), tuple(s), i)
-            for i, (photo, point, c, s) in enumerate(zip(photos, points, xy, sigma_m.tolist()))]
+    columns = zip(photos, points, (x * photo_to_m).tolist(), (y * photo_to_m).tolist(), sigma_m[:, 0].tolist(),
+                  sigma_m[:, 1].tolist())
+    return [PhotoCoordinate(photo, point, (x_m, y_m), (sx, sy), i)
+            for i, (photo, point, x_m, y_m, sx, sy) in enumerate(columns)]
 
 
 def _numbers(values):

@@ -33,7 +33,7 @@ from .outputs import plan_outputs, write_planned
 from .validate import validate_model, validate_project
 
 __all__ = ["read_project", "read_model", "read_any", "write_json_atomic", "write_text_atomic",
-    "write_outputs", "format_json", "load_json"]
+    "write_outputs", "format_json", "format_json_chunks", "load_json"]
 
 #: the largest input file read, in MB (megabytes of 10^6 bytes); the environment variable
 #: PHOTOLIB_MAX_INPUT_MB sets another limit
@@ -206,20 +206,30 @@ def format_json(data):
     as a :class:`photolib.project.json_rows.JsonTable` is written from its
     columns in one pass, with the same text as the list of its dicts.
     """
+    return "".join(format_json_chunks(data))
+
+
+def format_json_chunks(data, rows=20_000):
+    """The text of :func:`format_json` in pieces, a JsonTable ``rows`` lines at a time (for large files)."""
     def one(value):
         return json.dumps(value, allow_nan=False, ensure_ascii=False)
 
-    lines = []
-    for key, value in data.items():
+    yield "{\n"
+    for n, (key, value) in enumerate(data.items()):
+        head = (",\n" if n else "") + f" {one(key)}: "
         if isinstance(value, JsonTable):
-            rows = value.lines()
-            lines.append(f" {one(key)}: [\n  " + ",\n  ".join(rows) + "\n ]" if rows else f" {one(key)}: []")
+            if not len(value):
+                yield head + "[]"
+                continue
+            yield head + "[\n  "
+            for start in range(0, len(value), rows):
+                yield (",\n  " if start else "") + ",\n  ".join(value.lines(start, start + rows))
+            yield "\n ]"
         elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
-            body = ",\n".join(f"  {one(v)}" for v in value)
-            lines.append(f" {one(key)}: [\n{body}\n ]")
+            yield head + "[\n" + ",\n".join(f"  {one(v)}" for v in value) + "\n ]"
         else:
-            lines.append(f" {one(key)}: {one(value)}")
-    return "{\n" + ",\n".join(lines) + "\n}\n"
+            yield head + one(value)
+    yield "\n}\n"
 
 
 def write_outputs(outputs, protect=()):

@@ -21,8 +21,8 @@ class JsonTable:
     """Rows of a list section as columns (see the module docstring).
 
     ``fields``: (key, values, kind) in the order of the keys of a row;
-    ``values`` a float array (N,) or (N, k) (a number or a list of k numbers
-    per row) or a list of N ids or integers; ``kind``:
+    ``values`` a float array (N,), (N, k) or (N, k, m) (a number, a list of k
+    numbers or k lists of m numbers per row) or a list of N ids or integers; ``kind``:
 
     * ``"number"``: a non-finite value is refused (ValueError, as ``json.dumps``
       with ``allow_nan=False``);
@@ -43,10 +43,11 @@ class JsonTable:
     def __len__(self):
         return self.n_rows
 
-    def lines(self):
-        """The rows as JSON text, one string per row."""
+    def lines(self, start=0, stop=None):
+        """The rows ``start:stop`` as JSON text, one string per row."""
         template, columns = [], []
         for n, (key, values, kind) in enumerate(self.fields):
+            values = values[start:stop]
             prefix = (", " if n else "") + encode_basestring(key) + ": "
             if kind == "optional":
                 template.append("%s")
@@ -92,9 +93,14 @@ def _encoded(values, kind):
     finite = np.isfinite(values)
     if kind == "number" and not finite.all():
         raise ValueError("Out of range float values are not JSON compliant")
+    return _nested(values, finite)
+
+
+def _nested(values, finite):
+    """A column of numbers (N,), lists (N, k) or lists of lists (N, k, m) as JSON texts."""
     if values.ndim == 1:
         return _numbers(values, finite)
-    parts = [_numbers(values[:, c], finite[:, c]) for c in range(values.shape[1])]
+    parts = [_nested(values[:, c], finite[:, c]) for c in range(values.shape[1])]
     return ["[" + ", ".join(t) + "]" for t in zip(*parts)] if parts else ["[]"] * len(values)
 
 

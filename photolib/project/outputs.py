@@ -156,7 +156,8 @@ class _Writing:
         handle, temporary = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
         self.temporaries[final] = temporary
         with os.fdopen(handle, "wb") as stream:
-            stream.write(content)
+            for piece in content:
+                stream.write(piece)
         os.chmod(temporary, 0o666 & ~_umask())       # mkstemp makes it private; give it the usual mode
 
     def commit(self):
@@ -202,8 +203,17 @@ def _signals_blocked():
     return signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM, signal.SIGINT})
 
 
+def _encoded(content):
+    """The pieces of bytes of a str, bytes, or list of str (written one after the other)."""
+    if isinstance(content, str):
+        return [content.encode("utf-8", "backslashreplace")]
+    if isinstance(content, (bytes, bytearray, memoryview)):
+        return [bytes(content)]
+    return (piece.encode("utf-8", "backslashreplace") for piece in content)
+
+
 def write_planned(plan, contents, figures=None):
-    """Write {option: str or bytes} and figures {name: bytes} as planned; the list of paths written.
+    """Write {option: str, bytes or a list of str} and figures {name: bytes} as planned; the paths written.
 
     All or nothing: an exception (OSError, or the KeyboardInterrupt /
     termination raised by a signal) removes every temporary and created
@@ -222,8 +232,7 @@ def write_planned(plan, contents, figures=None):
     previous = None
     try:
         for final, content in targets.items():
-            data = content.encode("utf-8", "backslashreplace") if isinstance(content, str) else bytes(content)
-            writing.temporary(final, data)
+            writing.temporary(final, _encoded(content))
         previous = _signals_blocked()
         writing.commit()
         writing.forget_backups()

@@ -9,6 +9,7 @@ one :class:`ProjectError`, each line naming the file, the item (by position
 and id) and what is wrong.
 """
 from collections import Counter
+from operator import itemgetter
 
 from . import bulk
 from .cameras import expand_cameras
@@ -140,6 +141,15 @@ def _exterior(errors, where, raw, units):
 
 
 def _points(errors, data, units):
+    valid = bulk.points(data.get("points"), units.to_m)
+    if valid is not None:                      # the common case, checked as columns (photolib.project.bulk)
+        points, seen, with_control = valid
+        control = []
+        for i, raw in with_control:
+            item = _point_control(errors, _label("points", i, raw, "id"), raw["id"], raw["control"], units)
+            if item is not None:
+                control.append((item, f"points[{i}].control"))
+        return points, seen, control
     points, control, seen = [], [], {}
     for i, raw in object_list(errors, data, "points"):
         where = _label("points", i, raw, "id")
@@ -314,8 +324,8 @@ def _coverage(errors, photo_ids, point_ids, links, fully_controlled=()):
     cascade into coverage errors).
     """
     links = set(links)
-    photos_of = Counter(point for _, point in links)        # the number of photos each point is on
-    points_on = Counter(photo for photo, _ in links)
+    photos_of = Counter(map(itemgetter(1), links))         # the number of photos each point is on
+    points_on = Counter(map(itemgetter(0), links))
     photo_of = None
     for pid, i in point_ids.items():
         where = f"points[{i}] (id {quote(pid, 40)})"

@@ -214,9 +214,9 @@ def real_components(project, o):
     return mask
 
 
-def _control_section(report, project, result, show):
-    report.heading("Relative control after the adjustment")
-    observed = {}
+def observed_control(project, result):
+    """(observation group, instance i, component c, its label, its component name) of every observed
+    control component that is a real measurement (:func:`real_components`), photo coordinates left out."""
     for o in result.statistics.observations:
         if o.condition == "collinearity":
             continue
@@ -224,7 +224,14 @@ def _control_section(report, project, result, show):
         for i, label in enumerate(o.labels):
             for c, component in enumerate(o.components):
                 if real[i, c]:
-                    observed.setdefault(label, []).append((o, i, c, component))
+                    yield o, i, c, label, component
+
+
+def _control_section(report, project, result, show):
+    report.heading("Relative control after the adjustment")
+    observed = {}
+    for o, i, c, label, component in observed_control(project, result):
+        observed.setdefault(label, []).append((o, i, c, component))
     rows = []
     for item in project.control:
         points = _point_list(item.points)
@@ -456,22 +463,15 @@ def _observation_rows(project, result, show):
     control_rows = []
     collinearity = [o for o in result.statistics.observations if o.condition == "collinearity"]
     photo_rows = _photo_coordinate_rows(project, collinearity, project.units.photo_to_m)
-    for o in result.statistics.observations:
-        if o.condition == "collinearity":
-            continue
-        real = real_components(project, o)
-        for i, label in enumerate(o.labels):
-            for c, component in enumerate(o.components):
-                if not real[i, c]:
-                    continue
-                unit = observation_unit(o, component)
-                control_rows.append({"name": label, "type": o.kind, "component": component,
-                                     "observed": show.convert(unit, o.observed[i, c]),
-                                     "residual": show.convert(unit, o.residuals[i, c]),
-                                     "sigma": show.convert(unit, o.sigma[i, c]),
-                                     "redundancy_number": float(o.redundancy_numbers[i, c]),
-                                     "w": float(o.w[i, c]),
-                                     "mdb": show.convert(unit, o.mdb[i, c]) if np.isfinite(o.mdb[i, c]) else None})
+    for o, i, c, label, component in observed_control(project, result):
+        unit = observation_unit(o, component)
+        control_rows.append({"name": label, "type": o.kind, "component": component,
+                             "observed": show.convert(unit, o.observed[i, c]),
+                             "residual": show.convert(unit, o.residuals[i, c]),
+                             "sigma": show.convert(unit, o.sigma[i, c]),
+                             "redundancy_number": float(o.redundancy_numbers[i, c]),
+                             "w": float(o.w[i, c]),
+                             "mdb": show.convert(unit, o.mdb[i, c]) if np.isfinite(o.mdb[i, c]) else None})
     for name, misclosure in result.misclosures.items():
         control_rows.append({"name": name, "type": "constraint", "misclosure": show.length(misclosure)})
     return photo_rows, control_rows

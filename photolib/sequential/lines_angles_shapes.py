@@ -10,7 +10,7 @@ from ..model.control import ControlError, ControlItem
 from ..model.rotation import rotation_about_line, rotation_omega, rotation_opk, rotation_phi
 from .closed_forms import (_check_angle, circle_fit, fit_each, level_from_vertical, line_fit, model_coordinates,
                            plane_fit, _points, require, sphere_fit, _wrap)
-from .result import (_adjust, levelled, _names, _nothing, pairwise_vertical, pattern_blocks,
+from .result import (_adjust, levelled, model_test, _names, _nothing, pairwise_vertical, pattern_blocks,
                      repeat_terms)
 
 __all__ = ["vertical_lines", "one_horizontal_line", "horizontal_lines", "inclined_line", "known_angle",
@@ -90,12 +90,8 @@ def inclined_line(model, item, sigma=None):
     only test the straightness of the model's line: redundancy 2 (n - 2).
     """
     require(item, ("line",), 3)
-
-    def terms(obs, lookup):
-        line_fit(_points(lookup, item), item, obs.sigma)
-        return [Term("general_line", item, pattern_blocks("general_line", obs.points(item.points, item)))]
-    return _nothing("inclined_line", "44-46", item, terms, sigma, model,
-                    "nothing: an inclined line fixes none of the seven parameters")
+    return model_test("inclined_line", "44-46", item, "general_line", line_fit, sigma, model,
+                      "nothing: an inclined line fixes none of the seven parameters")
 
 
 def known_angle(model, item, sigma=None):

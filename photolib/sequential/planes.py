@@ -10,8 +10,7 @@ from ..model.control import ControlError, ControlItem
 from ..model.rotation import rotation_about_line, rotation_kappa, rotation_omega, rotation_phi
 from .closed_forms import (fit_each, level_from_vertical, model_coordinates, parallel_angles, plane_fit, _points,
                            require, trace_angles)
-from .result import (_adjust, levelled, _names, _nothing, pairwise_vertical, pattern_blocks,
-                     repeat_terms)
+from .result import _adjust, levelled, model_test, _names, pairwise_vertical, repeat_terms
 
 __all__ = ["scale_from_distances", "one_vertical_plane", "vertical_plane_parallel", "vertical_planes",
     "horizontal_planes", "inclined_plane"]
@@ -201,8 +200,5 @@ def inclined_plane(model, item, sigma=None):
     """
     require(item, ("plane",), 4)
 
-    def terms(obs, lookup):
-        plane_fit(_points(lookup, item), item, obs.sigma)
-        return [Term("general_plane", item, pattern_blocks("general_plane", obs.points(item.points, item)))]
-    return _nothing("inclined_plane", "37", item, terms, sigma, model,
-                    "nothing: an inclined plane fixes none of the seven parameters")
+    return model_test("inclined_plane", "37", item, "general_plane", plane_fit, sigma, model,
+                      "nothing: an inclined plane fixes none of the seven parameters")

@@ -10,7 +10,7 @@ from ..adjust.dense import Observations, Term, gauss_helmert
 from ..adjust.increments import LEVEL_FORMS
 from ..model.control import ControlError
 from ..model.rotation import rotation_omega, rotation_phi
-from .closed_forms import level_from_vertical, model_coordinates
+from .closed_forms import _points, level_from_vertical, model_coordinates
 
 __all__ = ["CaseResult"]
 
@@ -158,6 +158,15 @@ def _nothing(case, equations, item, make_terms, sigma, model, determines):
     result, _ = _adjust(case, equations, [item], obs, make_terms(obs, lookup), [], np.zeros(0), determines, {},
                         lambda p: np.eye(3))
     return result
+
+
+def model_test(case, equations, item, condition, fit, sigma, model, determines):
+    """A case whose item only tests the model: ``fit`` checks its points (naming the item), then its
+    ``condition`` over the item's points is adjusted without unknowns (:func:`_nothing`)."""
+    def terms(obs, lookup):
+        fit(_points(lookup, item), item, obs.sigma)
+        return [Term(condition, item, pattern_blocks(condition, obs.points(item.points, item)))]
+    return _nothing(case, equations, item, terms, sigma, model, determines)
 
 
 def pattern_blocks(name, idx):

@@ -58,3 +58,33 @@ def test_the_nesting_depth_from_the_text_is_that_of_the_parsed_json(text):
     assert min(_nesting_depth(value, text), MAX_NESTING + 1) == deepest
     if "\\" not in text:
         assert min(_text_depth(text.encode(), block=3), MAX_NESTING + 1) == deepest
+
+
+def test_the_points_checked_as_columns_equal_the_field_by_field_checks(monkeypatch):
+    data = json.loads((EXAMPLES / "surface_control_points.json").read_text())
+    data["points"][2].pop("approximate", None)                      # one point without an approximation
+    assert any(q.get("control") for q in data["points"])            # control points stay field by field
+    assert bulk.points(data["points"], 1.0) is not None
+    fast = validate_project(json.loads(json.dumps(data)))
+    monkeypatch.setattr(bulk, "points", lambda *args: None)
+    slow = validate_project(json.loads(json.dumps(data)))
+    assert (fast.points, fast.control, fast.control_origin) == (slow.points, slow.control, slow.control_origin)
+
+
+@pytest.mark.parametrize("change", [
+    lambda q: q.update(id=7), lambda q: q.update(id=""), lambda q: q.update(id="tab\there"),
+    lambda q: q.update(id="x" * 201), lambda q: q.update(approximate=[1.0, 2.0]),
+    lambda q: q.update(approximate=[1.0, 2.0, True]), lambda q: q.update(approximate={"X": 1.0}),
+    lambda q: q.update(colour="red"), lambda q: q.pop("id")])
+def test_any_unusual_point_goes_to_the_field_by_field_checks(change):
+    data = json.loads((EXAMPLES / "surface.json").read_text())
+    change(data["points"][5])
+    assert bulk.points(data["points"], 1.0) is None
+
+
+def test_a_repeated_point_id_goes_to_the_field_by_field_checks():
+    data = json.loads((EXAMPLES / "surface.json").read_text())
+    data["points"].append(dict(data["points"][0]))
+    assert bulk.points(data["points"], 1.0) is None
+    with pytest.raises(ProjectError, match="duplicate id"):
+        validate_project(data)

@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 
 from photolib.project.adjustment import adjust_project
-from photolib.project.files import format_json, read_project
+from photolib.project.files import format_json, format_json_chunks, read_project
 from photolib.project.json_rows import JsonTable
+from photolib.project.outputs import plan_outputs, write_planned
 from photolib.report.bundle import bundle_report, bundle_result_dict, bundle_result_sections, real_components
 from photolib.report.document import Display, format_value, format_values
 
@@ -76,14 +77,20 @@ def adjusted(request):
 
 
 def test_the_result_file_is_the_text_of_the_per_row_writer(adjusted):
+    """The same text as json.dumps of each row, and the rows the per-row writer made (keys in order, values)."""
     project, result = adjusted
     show = Display(project.units)
     plain = bundle_result_dict(project, result)
-    expected = dict(plain, points=old_points(result, show), photo_coordinates=old_photo_rows(project, result, show))
     text = format_json(bundle_result_sections(project, result))
-    assert text == old_format_json(expected)
+    assert text == old_format_json(plain)
     assert json.loads(text) == plain
-    assert len(plain["photo_coordinates"]) == len(project.photo_coordinates) and plain["points"]
+    for section, old in (("points", old_points(result, show)),
+                         ("photo_coordinates", old_photo_rows(project, result, show))):
+        assert len(plain[section]) == len(old) > 0
+        for new_row, old_row in zip(plain[section], old):
+            assert list(new_row)[:len(old_row)] == list(old_row)
+            assert {key: new_row[key] for key in old_row} == old_row
+    assert len(plain["photo_coordinates"]) == len(project.photo_coordinates)
 
 
 def test_the_points_table_of_the_report_is_the_per_value_format(adjusted):
@@ -108,9 +115,19 @@ def test_json_table_lines_are_json_dumps_of_the_rows():
     assert table.lines() == [json.dumps(row, allow_nan=False, ensure_ascii=False) for row in rows]
     assert rows[1] == {"id": "ünïcode", "v %s": -0.0, "mdb": [None, 2.0]}
     assert format_json({"rows": table}) == format_json({"rows": rows})
+    for block in (1, 2, 5, 10):                                   # --out is written block by block
+        assert "".join(format_json_chunks({"a": 1, "rows": table, "b": [{"c": 2}]}, rows=block)) == \
+            format_json({"a": 1, "rows": rows, "b": [{"c": 2}]})
     assert format_json({"rows": JsonTable([("id", [], "value")])}) == format_json({"rows": []})
     with pytest.raises(ValueError, match="not JSON compliant"):
         JsonTable([("x", np.array([1.0, np.nan]), "number")]).lines()
+
+
+def test_a_result_written_in_pieces_is_the_whole_text(tmp_path):
+    plan = plan_outputs({"--out": tmp_path / "result.json", "--report": tmp_path / "report.md"})
+    write_planned(plan, {"--out": ["{", "\"ü\": ", "1}"], "--report": "text"})
+    assert (tmp_path / "result.json").read_text(encoding="utf-8") == '{"ü": 1}'
+    assert (tmp_path / "report.md").read_text() == "text"
 
 
 def test_format_values_is_format_value_of_each():
