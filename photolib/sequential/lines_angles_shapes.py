@@ -27,11 +27,8 @@ def vertical_lines(model, items, up=None, sigma=None):
     if not items:
         raise ControlError("vertical_lines: needs at least one vertical line")
     lookup, sigma, cams = model_coordinates(model, sigma)
-    fits = []
-    for item in items:
-        require(item, ("vertical_line",), 2)
-        fits.append(line_fit(_points(lookup, item), item, sigma))
-    vertical = min(fits, key=lambda f: f[1])[0]
+    directions, noise = fit_each(items, ("vertical_line",), 2, line_fit, lookup, sigma)
+    vertical = directions[int(np.argmin(noise))]                 # the best-determined line
     return levelled("vertical_lines", "20-21", "vertical_line_level", items, (lookup, sigma, cams), vertical, up)
 
 

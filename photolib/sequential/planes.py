@@ -181,11 +181,8 @@ def horizontal_planes(model, items, up=None, sigma=None):
     if not items:
         raise ControlError("horizontal_planes: needs at least one horizontal plane")
     lookup, sigma, cams = model_coordinates(model, sigma)
-    fits = []
-    for item in items:
-        require(item, ("horizontal_plane", "horizontal_angle"), 3)
-        fits.append(plane_fit(_points(lookup, item), item, sigma))
-    vertical = min(fits, key=lambda f: f[1])[0]
+    normals, noise = fit_each(items, ("horizontal_plane", "horizontal_angle"), 3, plane_fit, lookup, sigma)
+    vertical = normals[int(np.argmin(noise))]                    # the best-determined plane
     return levelled("horizontal_planes", "18-19", "horizontal_plane_level", items, (lookup, sigma, cams), vertical,
                     up)
 
