@@ -15,6 +15,7 @@ import matplotlib.pyplot as plt
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 import numpy as np
 
+from ..model.geometry import fit_plane
 from ..plots.common import BookError, axes_or_new as _axes, draw_standard_normal
 
 __all__ = ["DISTANCE_COLOURS", "distance_kind", "plot_known_distances",
@@ -235,7 +236,8 @@ def plot_planes_3d(planes, ax=None, others=None, arrows=None, title=None, view=(
         P = np.asarray(P, dtype=float)
         colour = f"C{k}"
         ax.scatter(*P.T, color=colour, s=18, depthshade=False, label=label)
-        centre, e1, e2, _ = _in_plane_basis(P)
+        plane = fit_plane(P)                       # the patch spans the least-squares plane of the points
+        centre, (e1, e2) = plane.centroid, plane.in_plane
         uv = np.column_stack([(P - centre) @ e1, (P - centre) @ e2])
         hull = _hull_2d(uv)
         patch = Poly3DCollection([centre + uv[hull, :1] * e1 + uv[hull, 1:] * e2], alpha=0.25, facecolor=colour,
