@@ -26,8 +26,19 @@ class Terminated(BaseException):
     """Raised by the SIGTERM handler, so that cleanups run as for Ctrl-C."""
 
 
-def _subcommands():
-    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+def _subcommands(only=None):
+    """(name, module) of every subcommand; of ``only`` alone when a module of that name is that command.
+
+    Running one command imports its module only (the others bring the simulators, the BAL and COLMAP
+    readers ...: a tenth of the start-up of ``adjust``).
+    """
+    infos = sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name)
+    if only is not None and only in {info.name for info in infos}:
+        module = importlib.import_module(f"{commands.__name__}.{only}")
+        if getattr(module, "NAME", only) == only:
+            yield only, module
+            return
+    for info in infos:
         module = importlib.import_module(f"{commands.__name__}.{info.name}")
         yield getattr(module, "NAME", info.name), module     # NAME: a subcommand named by a keyword ("import")
 
@@ -44,13 +55,14 @@ def program_name():
     return "photolib" if os.path.basename(sys.argv[0] or "") == "photolib" else "python -m photolib"
 
 
-def build_parser():
+def build_parser(only=None):
+    """The parser of every subcommand, or of the subcommand ``only`` alone (see :func:`_subcommands`)."""
     parser = argparse.ArgumentParser(prog=program_name(),
                                      description="Relative control for extraterrestrial photogrammetry (Mikhail 1970).",
                                      epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"photolib {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    for name, module in _subcommands():
+    for name, module in _subcommands(only):
         p = sub.add_parser(name, help=module.HELP, description=module.HELP, epilog=EXIT_CODES,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         module.add_arguments(p)
@@ -97,7 +109,8 @@ def silence_stdout():
 def main(argv=None):
     with _sigterm_raises():
         try:
-            args = build_parser().parse_args(argv)
+            words = sys.argv[1:] if argv is None else list(argv)
+            args = build_parser(words[0] if words and not words[0].startswith("-") else None).parse_args(argv)
             return args.run(args) or 0
         except KeyboardInterrupt:
             say("interrupted (Ctrl-C)")

@@ -90,12 +90,14 @@ import json, sys
 from photolib import cli
 code = cli.main(["adjust", sys.argv[1], "--out", sys.argv[2], "--quiet"])
 print(json.dumps({"code": code, "loaded": sorted(m for m in sys.modules
-                                                 if m.split(".")[0] in ("matplotlib", "sympy", "scipy"))}))
+                                                 if m.split(".")[0] in ("matplotlib", "sympy", "scipy")
+                                                 or m.startswith("photolib.commands.") and m != "photolib.commands.adjust")}))
 """
 
 
 def test_adjust_without_figures_imports_neither_matplotlib_nor_sympy(run_python, tmp_path):
-    """The adjust path stays light (matplotlib alone takes 0.25 s to import): only --figures loads it."""
+    """The adjust path stays light (matplotlib alone takes 0.25 s to import): only --figures loads it, and
+    no other command's module is imported."""
     out = run_python("-c", ADJUST_WITHOUT_FIGURES, "examples/surface.json", str(tmp_path / "result.json"))
     assert out.returncode == 0, out.stderr
     checks = json.loads(out.stdout.strip().splitlines()[-1])
