@@ -57,7 +57,7 @@ from .statistics import a_posteriori_sigma0, condition_counts
 from .terms import Linearization, Parameters, linearize, residual_update, weighted_square_sum, zero_residuals
 
 
-__all__ = ["iterate", "IterationResult"]
+__all__ = ["iterate", "IterationResult", "shape_scales"]
 
 
 @dataclass
@@ -72,16 +72,24 @@ class IterationResult:
     stalled: bool = False         # converged to the attainable precision, above the tolerance (stalled)
 
 
-def _unknown_scales(params, scale):
-    """Size of a unit correction of each unknown: 1 for angles, the network size for lengths.
+def shape_scales(units, values, scale):
+    """Size of a unit correction of each parameter of one shape, by its unit (photolib.adjust.terms.SHAPE_UNITS).
 
-    The d of a sphere, Eq. (50), has the units of a squared length and varies
-    like 2 L (L + |centre|) when the sphere moves or grows by L.
+    A length: the network size L; a pure number (a unit direction): 1; a
+    squared length (the d of a sphere, Eq. (50)) varies like 2 L (L + |x|)
+    when the shape, its lengths x, moves or grows by L.
     """
-    shapes = np.full(params.shapes.shape, scale)
-    for s, kind in enumerate(params.shape_kinds):
-        if kind == "sphere":
-            shapes[s, 3] = 2 * scale * (scale + np.linalg.norm(params.shapes[s, :3]))
+    units = np.asarray(units)
+    lengths = np.asarray(values, dtype=float)[:len(units)][units == "length"]
+    squared = 2 * scale * (scale + np.linalg.norm(lengths))
+    return np.select([units == "length", units == "length^2"], [scale, squared], 1.0)
+
+
+def _unknown_scales(params, scale):
+    """Size of a unit correction of each unknown: 1 for angles, the network size for lengths (shape_scales)."""
+    shapes = np.full(params.shapes.shape, scale)          # the columns after a shape's last are never corrected
+    for s, units in enumerate(params.shape_units):
+        shapes[s, :len(units)] = shape_scales(units, params.shapes[s], scale)
     photos = np.broadcast_to(np.r_[1.0, 1.0, 1.0, scale, scale, scale], params.photos.shape)
     return photos, np.full(params.points.shape, scale), shapes
 

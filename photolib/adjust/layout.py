@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import conditions
+from .terms import Unknown
 
 __all__ = ["Layout"]
 
@@ -64,7 +65,8 @@ class Layout:
 
     Built once per adjustment from the terms: union-find of the points and
     shapes coupled by any term instance into groups; each group holds its
-    points (3 each), shapes (4 each) and the rows of its local constraints.
+    points (3 each), shapes (their parameters each) and the rows of its local
+    constraints.
     Exact terms whose instances touch a photo become global rows.
     """
 
@@ -72,6 +74,10 @@ class Layout:
         self.n_photos = len(parameters.photos)
         n_points, n_shapes = len(parameters.points), len(parameters.shapes)
         self.n_points, self.n_shapes = n_points, n_shapes
+        self.shape_sizes, self.shape_width = parameters.shape_sizes, parameters.shapes.shape[1]
+        #: the Unknowns of all shape parameters, one per shape size
+        self.shape_blocks = [parameters.block("shape", np.flatnonzero(self.shape_sizes == size))
+                             for size in np.unique(self.shape_sizes)]
         self.terms = self._split_exact(terms)
         self._group_points(n_points, n_shapes)
         self._assign_rows()
@@ -111,14 +117,17 @@ class Layout:
         _, group = np.unique(uf.roots(), return_inverse=True)
         self.node_group = group.reshape(-1)
         self.n_groups = int(group.max()) + 1 if len(group) else 0
-        # local offsets: points first (3 each), then shapes (4 each), in index order
-        size = np.where(np.arange(n_points + n_shapes) < n_points, 3, 4)
+        # local offsets: points first (3 each), then shapes (their parameters each), in index order
+        size = np.r_[np.full(n_points, 3), self.shape_sizes].astype(int)
         order = np.lexsort((np.arange(len(size)), np.arange(len(size)) >= n_points, self.node_group))
         before = np.cumsum(size[order]) - size[order]                  # unknowns before, in storage order
         first = np.searchsorted(self.node_group[order], np.arange(self.n_groups))
         self.node_local = np.empty(len(size), dtype=int)
         self.node_local[order] = before - before[first][self.node_group[order]]
         self.group_unknowns = np.bincount(self.node_group, weights=size, minlength=self.n_groups).astype(int)
+        #: the shape parameters of each group (the last of its unknowns)
+        self.group_shape_unknowns = np.bincount(self.node_group[n_points:], weights=self.shape_sizes,
+                                                minlength=self.n_groups).astype(int)
 
     def _assign_rows(self):
         """Local rows of exact terms without photos; global rows for those with photos."""
@@ -226,6 +235,13 @@ class Layout:
         if kind == "k":
             return Ref("k", base, n_rows)
         return Ref("g", self.group_unknowns[groups] + base, n_rows, group=groups)
+
+    def shape_corrections(self, correction):
+        """The corrections (S, W) of every shape from ``correction(Unknown)`` of a solution (zeros after each)."""
+        out = np.zeros((self.n_shapes, self.shape_width))
+        for block in self.shape_blocks:
+            out[block.index, :block.size] = correction(block)
+        return out
 
     def members(self, group):
         """Point and shape indices of one group (for messages)."""

@@ -231,7 +231,6 @@ class ReducedSolution:
         S_ky = S[self.ny:, :self.ny].copy()
         S_yk = S_ky.T.copy()
         S_kk = np.zeros((self.nk, self.nk))
-        self._shape_count = np.bincount(L.node_group[L.n_points:], minlength=L.n_groups)
         y_scale = bordered_scale(S_yy)                  # Jacobi on N_yy (before the elimination)
         k_norm2 = np.sum((S_ky * y_scale[None, :]) ** 2, axis=1)
         self.rhs_global = bk.copy()                      # -F of the global rows (for messages)
@@ -339,7 +338,7 @@ class ReducedSolution:
         M = B["M"][L.m_off[part][:, None] + np.arange(d * d)[None, :]].reshape(len(part), d, d)
         u = L.group_unknowns[part][:, None]
         column = np.arange(d)[None, :]
-        shapes = (column < u) & (column >= u - 4 * self._shape_count[part][:, None])
+        shapes = (column < u) & (column >= u - L.group_shape_unknowns[part][:, None])
         cond, scale = equilibrated_condition(M, shapes)
         bad = ~np.isfinite(cond) | (cond > CONDITION_LIMIT)
         if bad.any():
@@ -375,12 +374,10 @@ class ReducedSolution:
         return self.z[self.L.b_off[ref.group][:, None] + ref.base[:, None] + np.arange(ref.size)]
 
     def corrections(self):
-        """(d photos (P, 6), d points (M, 3), d shapes (S, 4))."""
+        """(d photos (P, 6), d points (M, 3), d shapes (S, W))."""
         L = self.L
-        out = [self.dy]
-        for kind, n in (("point", L.n_points), ("shape", L.n_shapes)):
-            out.append(self.correction(Unknown(kind, np.arange(n))) if n else np.zeros((0, SIZES[kind])))
-        return tuple(out)
+        points = self.correction(Unknown("point", np.arange(L.n_points))) if L.n_points else np.zeros((0, 3))
+        return self.dy, points, L.shape_corrections(self.correction)
 
     @property
     def Sinv(self):
@@ -478,8 +475,8 @@ class DenseSolution:
         self.matrix, self.rhs = sink.matrix, sink.rhs
         L = self.L
         shapes = np.zeros(len(self.rhs), dtype=bool)
-        if L.n_shapes:
-            shapes[L.full_address(L.ref(Unknown("shape", np.arange(L.n_shapes))))[:, None] + np.arange(4)] = True
+        for block in L.shape_blocks:
+            shapes[L.full_address(L.ref(block))[:, None] + np.arange(block.size)] = True
         self.condition, scale = equilibrated_condition(self.matrix, shapes)
         if not np.isfinite(self.condition) or self.condition > CONDITION_LIMIT:
             raise SingularSystemError(f"the bordered normal equations are singular (condition {self.condition:.1e})")
@@ -495,9 +492,9 @@ class DenseSolution:
     def corrections(self):
         L = self.L
         out = []
-        for kind, n in (("photo", L.n_photos), ("point", L.n_points), ("shape", L.n_shapes)):
+        for kind, n in (("photo", L.n_photos), ("point", L.n_points)):
             out.append(self.correction(Unknown(kind, np.arange(n))) if n else np.zeros((0, SIZES[kind])))
-        return tuple(out)
+        return tuple(out) + (L.shape_corrections(self.correction),)
 
     def cofactor(self, r, c):
         if self._inverse is None:

@@ -19,10 +19,12 @@ from ..model.rotation import apply_rotation_increment, opk_from_matrix, rotation
 from .errors import (AdjustmentError, ConstraintConflictError, ConvergenceError, DivergenceError, InputError,
                      SingularSystemError)
 
-__all__ = ["SIZES", "Unknown", "Observed", "Fixed", "Term", "Parameters", "GlobalRows", "Linearization",
+__all__ = ["SIZES", "SHAPE_UNITS", "Unknown", "Observed", "Fixed", "Term", "Parameters", "GlobalRows", "Linearization",
     "matvec", "evaluate_term", "linearize", "residual_update", "weighted_square_sum", "zero_residuals"]
 
-SIZES = {"photo": 6, "point": 3, "shape": 4}
+SIZES = {"photo": 6, "point": 3, "shape": 4}     # shape: the least width of Parameters.shapes
+#: units of shape parameters (photolib.adjust.iterate scales their corrections by them)
+SHAPE_UNITS = ("length", "length^2", "1")
 
 
 # ----------------------------------------------------------------------------
@@ -34,7 +36,8 @@ class Unknown:
     """A parameter block of a term: rows ``index`` of the photos, points or shapes.
 
     ``columns`` (start, stop) selects part of a photo's exterior orientation:
-    (0, 6) all of (omega, phi, kappa, Xc, Yc, Zc), (3, 6) the camera station.
+    (0, 6) all of (omega, phi, kappa, Xc, Yc, Zc), (3, 6) the camera station;
+    of shapes, their parameters (0, size) (:meth:`Parameters.block`).
     """
     kind: str
     index: np.ndarray
@@ -191,15 +194,22 @@ class Parameters:
     (:meth:`apply_corrections`), so the photo unknowns are (d_omega, d_phi,
     d_kappa, Xc, Yc, Zc) at every attitude, and ``photos[:, :3]`` follow as
     omega, phi, kappa of R (the output form).
+
+    Shape s has ``len(shape_units[s])`` parameters, in the first columns of
+    ``shapes[s]`` (zeros after: the array is as wide as the largest shape,
+    at least 4, :meth:`stack_shapes`); ``shape_units[s]`` gives the unit of
+    each (SHAPE_UNITS), which scales its corrections.  ``shape_kinds`` names
+    what each shape is for the caller; the kernel does not read it.
     """
     photos: np.ndarray            # (P, 6) omega, phi, kappa, Xc, Yc, Zc
     points: np.ndarray            # (M, 3)
-    shapes: np.ndarray            # (S, 4) sphere (a, b, c, d) or circle (X0, Y0, Z0, R)
+    shapes: np.ndarray            # (S, W) the parameters of each shape, zeros after its last
     photo_ids: list = field(default_factory=list)
     point_ids: list = field(default_factory=list)
     shape_ids: list = field(default_factory=list)
-    shape_kinds: list = field(default_factory=list)   # "sphere" (a, b, c, d) or "circle" (X0, Y0, Z0, R)
+    shape_kinds: list = field(default_factory=list)   # the control kind of each shape (photolib.model.kinds)
     rotations: np.ndarray = None  # (P, 3, 3) attitudes R; None: from the angles of ``photos``
+    shape_units: list = None      # per shape, the unit of each parameter; None: W lengths
 
     def __post_init__(self):
         self.photos = np.asarray(self.photos, dtype=float).reshape(-1, 6)
@@ -209,7 +219,9 @@ class Parameters:
         if len(self.rotations) != len(self.photos):
             raise ValueError(f"Parameters: {len(self.rotations)} attitudes for {len(self.photos)} photos")
         self.points = np.asarray(self.points, dtype=float).reshape(-1, 3)
-        self.shapes = np.asarray(self.shapes, dtype=float).reshape(-1, 4)
+        shapes = np.asarray(self.shapes, dtype=float)
+        self.shapes = shapes.reshape(-1, shapes.shape[1] if shapes.ndim == 2 else SIZES["shape"])
+        self._check_shape_units()
         for kind in SIZES:
             ids = getattr(self, f"{kind}_ids")
             if len(ids) != len(self.array(kind)):
@@ -218,6 +230,41 @@ class Parameters:
             if bad.any():
                 raise InputError(f"approximate value of {kind} {getattr(self, f'{kind}_ids')[np.flatnonzero(bad)[0]]!r}"
                                  " is not finite")
+
+    def _check_shape_units(self):
+        width = self.shapes.shape[1]
+        if self.shape_units is None:
+            self.shape_units = [("length",) * width] * len(self.shapes)
+        self.shape_units = [tuple(u) for u in self.shape_units]
+        if len(self.shape_units) != len(self.shapes):
+            raise ValueError(f"Parameters: {len(self.shape_units)} shape units for {len(self.shapes)} shapes")
+        for units in self.shape_units:
+            if len(units) > width or not set(units) <= set(SHAPE_UNITS):
+                raise ValueError(f"Parameters: shape units {units} (at most {width} of {SHAPE_UNITS})")
+
+    @staticmethod
+    def stack_shapes(vectors):
+        """The (S, W) array of shape parameter vectors of any lengths, zeros after each (W >= 4)."""
+        vectors = [np.asarray(v, dtype=float).reshape(-1) for v in vectors]
+        out = np.zeros((len(vectors), max([SIZES["shape"]] + [len(v) for v in vectors])))
+        for s, v in enumerate(vectors):
+            out[s, :len(v)] = v
+        return out
+
+    @property
+    def shape_sizes(self):
+        """The number of parameters of each shape (S,)."""
+        return np.array([len(u) for u in self.shape_units], dtype=int)
+
+    def block(self, kind, index):
+        """The Unknown of all parameters of the photos, points or shapes ``index`` (shapes of one size)."""
+        index = np.asarray(index, dtype=int).reshape(-1)
+        if kind != "shape":
+            return Unknown(kind, index)
+        sizes = set(self.shape_sizes[index].tolist())
+        if len(sizes) > 1:
+            raise ValueError(f"Parameters.block: shapes of different sizes {sorted(sizes)}")
+        return Unknown("shape", index, (0, sizes.pop() if sizes else SIZES["shape"]))
 
     def array(self, kind):
         return {"photo": self.photos, "point": self.points, "shape": self.shapes}[kind]
@@ -229,7 +276,7 @@ class Parameters:
     def copy(self):
         return Parameters(self.photos.copy(), self.points.copy(), self.shapes.copy(),
                           list(self.photo_ids), list(self.point_ids), list(self.shape_ids),
-                          list(self.shape_kinds), self.rotations.copy())
+                          list(self.shape_kinds), self.rotations.copy(), list(self.shape_units))
 
     def apply_corrections(self, photos, points, shapes):
         """Add the corrections; a photo's attitude by R <- R(dtheta) R0, dtheta = photos[:, :3]."""
@@ -245,7 +292,7 @@ class Parameters:
 
     @property
     def n_unknowns(self):
-        return self.photos.size + self.points.size + self.shapes.size
+        return self.photos.size + self.points.size + int(self.shape_sizes.sum())
 
 
 # ----------------------------------------------------------------------------

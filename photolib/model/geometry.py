@@ -8,6 +8,7 @@ checks and comparisons with the truth:
 :func:`fit_plane`           plane: the unit normal is the least principal axis
 :func:`fit_line`            line: the unit direction is the main principal axis
 :func:`fit_sphere`          algebraic sphere, Eq. (50), by linear least squares
+:func:`sphere_radius`       the radius of the (a, b, c, d) of Eq. (50)
 :func:`fit_circle`          circle: the plane, then the algebraic circle of Eq. (53) in it
 :func:`circle_in_plane`     the algebraic circle of plane coordinates (u, v)
 :func:`best_similarity`     X ~ s R x + t of Eq. (1) by least squares (Umeyama 1991)
@@ -30,7 +31,7 @@ import numpy as np
 
 __all__ = ["PARAMETERS", "PARAMETER_SYMBOLS",
     "GeometryError", "PrincipalAxes", "Plane", "Line", "Sphere", "Circle", "Similarity",
-    "principal_axes", "fit_plane", "fit_line", "fit_sphere", "fit_circle", "circle_in_plane",
+    "principal_axes", "fit_plane", "fit_line", "fit_sphere", "sphere_radius", "fit_circle", "circle_in_plane",
     "umeyama_rotation", "best_similarity", "confidence_radius", "error_ellipses"]
 
 #: The seven parameters of the similarity X = s R(omega, phi, kappa) x + C of Eq. (1), in this order everywhere.
@@ -154,11 +155,17 @@ def fit_sphere(points, normalise=True):
         if sv[-1] <= 1e-9 * sv[0]:
             raise GeometryError("the points lie on a plane and define no sphere")
     abcd = np.linalg.lstsq(D, (Q * Q).sum(axis=1), rcond=None)[0]
-    radius = math.sqrt(max(abcd[3] + abcd[:3] @ abcd[:3], 0.0))
+    radius = sphere_radius(abcd)
     if not normalise:
         return Sphere(abcd[:3].copy(), radius, abcd)
     centre, radius = origin + size * abcd[:3], size * radius
     return Sphere(centre, radius, np.r_[centre, radius ** 2 - centre @ centre])
+
+
+def sphere_radius(abcd):
+    """sqrt(d + a^2 + b^2 + c^2): the radius of X^2 + Y^2 + Z^2 = 2aX + 2bY + 2cZ + d, Eq. (50) (0 if imaginary)."""
+    abcd = np.asarray(abcd, dtype=float)
+    return math.sqrt(max(abcd[3] + abcd[:3] @ abcd[:3], 0.0))
 
 
 def circle_in_plane(uv):

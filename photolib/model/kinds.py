@@ -18,7 +18,10 @@ Each row (:class:`Kind`) says, for one kind of relative control
   the bundle (Eq. (26)-(54)) and the sequential object terms (Eq. (1)-(25)) may build for it;
 - ``priority``: the order in which the start of the bundle tries the items
   in the sequential absolute orientation (smaller first);
-- ``colour``: its colour in every plot.
+- ``colour``: its colour in every plot;
+- ``shape``: for a kind with shape parameters (sphere, circle, ...), its
+  :class:`Shape` (the parameters, their units and the rules that handle
+  them); None for every other kind.
 
 A new kind is one row here; the completeness test (tests/model/test_kinds.py)
 fails when a row misses a field or names a condition the catalogue lacks.
@@ -26,10 +29,61 @@ This module imports nothing from photolib.
 """
 from dataclasses import dataclass
 
-__all__ = ["Kind", "KIND_TABLE", "KINDS", "kind", "START_PRIORITY", "KIND_COLOURS", "UNITS", "VALUE_RULES"]
+__all__ = ["Kind", "Shape", "SHAPE_KINDS", "KIND_TABLE", "KINDS", "kind", "START_PRIORITY", "KIND_COLOURS", "UNITS", "VALUE_RULES"]
 
 UNITS = ("length", "angle", "coordinates", None)
 VALUE_RULES = ("required", "optional", "none")
+
+
+@dataclass(frozen=True)
+class Shape:
+    """The shape parameters of a kind and the rules that handle them (simultaneous system).
+
+    - ``parameters``: ((name, unit), ...) in the order of the generated shape
+      block; the first three are a point of the shape (its centre, a point
+      of its axis) in lengths, named ``position`` in words.  The unit
+      ("length", "length^2" or "1": photolib.adjust.terms.SHAPE_UNITS) scales the
+      unit-free size of a correction in the iterations (photolib.adjust.iterate);
+    - ``spans``: the dimensions its points must span: 2 (not on a line), 3
+      (not on a plane);
+    - ``conditions``: the conditions written for every instance over its
+      points, each with the shape's block last (photolib.conditions.instances);
+    - ``internal``: exact conditions on the shape parameters alone that make
+      the parameterization regular (a unit axis direction, ...);
+    - ``radius``: the condition of a known radius (observed, or exact
+      without a sigma), and ``radius_of``: the parameter that is the radius,
+      or a function of photolib.model.geometry giving it from the parameters;
+    - ``similarity``: the condition of the shape parameters under the
+      similarity of Eq. (1) (the datum matrix, photolib.simultaneous.datum);
+    - ``fit``: where the start values come from: a fit of photolib.simultaneous.shapes
+      ("fit_sphere", "fit_circle"), or "conditions": its generic rule (least
+      squares of ``conditions`` and ``internal`` over the shape parameters,
+      the points held);
+    - ``onto``: how points are moved onto the shape: "sphere", "circle", or
+      "conditions" (the generic rule: the nearest point on the conditions).
+    """
+    parameters: tuple
+    position: str
+    spans: int
+    conditions: tuple
+    internal: tuple
+    radius: str
+    radius_of: str
+    similarity: str
+    fit: str
+    onto: str
+
+    @property
+    def names(self):
+        return tuple(name for name, _ in self.parameters)
+
+    @property
+    def units(self):
+        return tuple(unit for _, unit in self.parameters)
+
+    @property
+    def size(self):
+        return len(self.parameters)
 
 
 @dataclass(frozen=True)
@@ -47,6 +101,7 @@ class Kind:
     sequential: tuple
     priority: int
     colour: str
+    shape: Shape = None
 
     @property
     def partial(self):
@@ -82,9 +137,14 @@ _ROWS = (
     Kind("line", 3, None, None, "none", False, (), True,
          (("general_line", 3),), ("general_line",), ("general_line",), 12, "palevioletred"),
     Kind("sphere", 5, None, "length", "optional", False, (), False, (),
-         ("sphere", "sphere_radius"), ("sphere", "circle_point"), 5, "tab:purple"),
+         ("sphere", "sphere_radius"), ("sphere", "circle_point"), 5, "tab:purple",
+         Shape((("a", "length"), ("b", "length"), ("c", "length"), ("d", "length^2")), "a, b, c", 3,
+               ("sphere",), (), "sphere_radius", "sphere_radius", "sphere_similarity", "fit_sphere", "sphere")),
     Kind("circle", 4, None, "length", "optional", False, (), False, (),
-         ("circle_point", "circle_plane", "circle_radius"), ("circle_point", "circle_plane"), 10, "tab:brown"),
+         ("circle_point", "circle_plane", "circle_radius"), ("circle_point", "circle_plane"), 10, "tab:brown",
+         Shape((("X_0", "length"), ("Y_0", "length"), ("Z_0", "length"), ("R", "length")), "centre", 2,
+               ("circle_point", "circle_plane"), (), "circle_radius", "R", "circle_similarity", "fit_circle",
+               "circle")),
     Kind("control_point", 1, 1, "coordinates", "required", True, (), False, (),
          ("point_coordinates", "observed_exterior"), ("absolute_control",), 0, "tab:orange"),
 )
@@ -96,6 +156,8 @@ KINDS = tuple(KIND_TABLE)
 START_PRIORITY = tuple(sorted(KINDS, key=lambda name: KIND_TABLE[name].priority))
 #: the colour of each kind, the one colour map of the plots
 KIND_COLOURS = {name: row.colour for name, row in KIND_TABLE.items()}
+#: the kinds with shape parameters
+SHAPE_KINDS = tuple(name for name, row in KIND_TABLE.items() if row.shape is not None)
 
 
 def kind(name):

@@ -6,6 +6,7 @@ import numpy as np
 
 from ..model.kinds import KIND_TABLE
 from ..simultaneous.datum import MinimalConstraints
+from ..simultaneous.shapes import radius as shape_radius
 from ..project.json_rows import JsonTable
 from .document import Display, Report, format_value, format_values, numeric_alignment
 
@@ -335,18 +336,20 @@ def _shapes_section(report, result, show):
     for name, params in result.shapes.items():
         s = np.sqrt(np.clip(np.diag(result.covariance(name)), 0.0, None))
         kind = result.shape_kinds[name]
-        if kind == "sphere":
-            a, b, c, d = params
-            radius = float(np.sqrt(max(d + a * a + b * b + c * c, 0.0)))
-            rows.append([name, kind, f"({format_value(show.length(a))}, {format_value(show.length(b))}, "
-                         f"{format_value(show.length(c))})", format_value(show.length(radius)),
-                         f"a, b, c ± {', '.join(format_value(show.length(v), 2) for v in s[:3])}"])
-        else:
-            rows.append([name, kind, "(" + ", ".join(format_value(show.length(v)) for v in params[:3]) + ")",
-                         f"{format_value(show.length(params[3]))} ± {format_value(show.length(s[3]), 2)}",
-                         "centre ± " + ", ".join(format_value(show.length(v), 2) for v in s[:3])])
+        shape = KIND_TABLE[kind].shape                # its parameters, position and radius rule
+        radius = format_value(show.length(shape_radius(kind, params)))
+        if shape.radius_of in shape.names:           # the radius is a parameter: its sigma
+            radius += f" ± {format_value(show.length(s[shape.names.index(shape.radius_of)]), 2)}"
+        rows.append([name, kind, "(" + ", ".join(format_value(show.length(v)) for v in params[:3]) + ")", radius,
+                     f"{shape.position} ± " + ", ".join(format_value(show.length(v), 2) for v in s[:3])])
     report.table(["shape", "type", f"centre ({show.units.length})", f"radius ({show.units.length})",
                   "standard deviations"], rows, align=["l", "l", "l", "r", "l"])
+
+
+def _shape_parameters(params, units, show, to_m):
+    """Shape parameters in the file's units: lengths, squared lengths (the d of Eq. (50)), pure numbers."""
+    return [show.length(v) if unit == "length" else float(v) / to_m ** 2 if unit == "length^2" else float(v)
+            for v, unit in zip(params, units)]
 
 
 def _points_section(report, result, show):
@@ -413,8 +416,8 @@ def bundle_result_sections(project, result):
         out["photos"].append(photo)
     out["points"] = _point_rows(result, project.units.to_m)
     out["shapes"] = [{"name": name, "type": result.shape_kinds[name],
-                      "parameters": [show.length(v) if k < 3 or result.shape_kinds[name] == "circle"
-                                     else float(v) / project.units.to_m ** 2 for k, v in enumerate(params)]}
+                      "parameters": _shape_parameters(params, KIND_TABLE[result.shape_kinds[name]].shape.units,
+                                                      show, project.units.to_m)}
                      for name, params in result.shapes.items()]
     out["photo_coordinates"], out["control"] = _observation_rows(project, result, show)
     out["flagged"] = [{"observation": kind, "label": label, "component": component, "w": w}

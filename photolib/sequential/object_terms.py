@@ -55,6 +55,9 @@ def object_terms(item, obs, chain, first_col, object_xyz):
     -------
     (terms, shape_names, shape_values) : list of Term, list of str, list of float
     """
+    if not KIND_TABLE[item.kind].sequential:
+        raise ControlError(f"{item.label}: a {item.kind} is a kind of the simultaneous system only: the "
+                           "sequential absolute orientation has no condition for it (photolib.model.kinds)")
     idx = obs.points(item.points, item)
     kind, n = item.kind, len(item.points)
     T = lambda name, blocks, rows=None: Term(name, item, blocks, rows=rows, chain=chain)  # noqa: E731

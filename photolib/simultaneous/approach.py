@@ -5,7 +5,7 @@ import numpy as np
 from ..adjust import errors, iterate, layout as adjust_layout, terms as adjust_terms
 from ..model.control import ControlError
 from . import datum as datum_module
-from .bundle_terms import fit_circle, fit_sphere, onto_shape
+from .shapes import onto_shape, start_values
 
 __all__ = ["needs_approach", "approach_start"]
 
@@ -57,7 +57,7 @@ def approach_start(params, terms, info, dense=False, tolerance=APPROACH_TOLERANC
     the points onto the first fit.  So the photos and points are first
     adjusted with the photo coordinates and the other control only (inner
     constraints, to ``tolerance``), the shape parameters are then fitted to
-    the adjusted points (:func:`fit_sphere`, :func:`fit_circle`), their points
+    the adjusted points (photolib.simultaneous.shapes.start_values), their points
     moved onto them (:func:`onto_shape`), and the whole adjustment starts from there.  The analysis of the datum is then
     decisive, so that minimal constraints are checked before their first
     solve.  A failed approach leaves the start as it was (``report["error"]``).
@@ -88,9 +88,9 @@ def approach_start(params, terms, info, dense=False, tolerance=APPROACH_TOLERANC
     out.photos, out.points, out.rotations = values.photos.copy(), values.points.copy(), values.rotations.copy()
     for s, refs in enumerate(info["shape_refs"]):
         X = np.array([out.photos[n, 3:] if kind == "station" else out.points[n] for kind, n in refs])
-        fit = fit_sphere if params.shape_kinds[s] == "sphere" else fit_circle
         try:
-            out.shapes[s] = fit(X, params.shape_ids[s])
+            fitted = start_values(params.shape_kinds[s], X, params.shape_ids[s])
+            out.shapes[s, :len(fitted)] = fitted
         except ControlError:
             continue
         report["shapes"].append(params.shape_ids[s])

@@ -58,8 +58,9 @@ from . import datum as datum_module
 from .approach import angle_band, approach_start, needs_approach
 from .bundle_result import BundleResult
 from .bundle_terms import (PHOTO_COORDINATES, BundleError, Label, Record, batch,
-                           control_point_records, fit_circle, fit_sphere, _sigma, vector)
+                           control_point_records, _sigma, vector)
 from .initial_values import initial_values
+from .shapes import start_values
 
 __all__ = ["Bundle"]
 
@@ -226,7 +227,8 @@ class Bundle:
         params = adjust_terms.Parameters(
             np.array([p["exterior"] for p in self.photos.values()]),
             np.array([p["approximate"] for p in self.points.values()]),
-            np.array(shapes).reshape(-1, 4), list(self.photos), list(self.points), shape_ids, shape_kinds)
+            adjust_terms.Parameters.stack_shapes(shapes), list(self.photos), list(self.points), shape_ids,
+            shape_kinds, shape_units=[KIND_TABLE[k].shape.units for k in shape_kinds])
         interiors = np.array([p["interior"] for p in self.photos.values()])
         labels = [f"{a} on {b}" for a, b in zip(obs_point, obs_photo)]
         collinearity = adjust_terms.Term("collinearity", [adjust_terms.Unknown("photo", k), adjust_terms.Unknown("point", j),
@@ -294,23 +296,19 @@ class Bundle:
             patterns()                        # the plane of a horizontal or vertical angle
         elif KIND_TABLE[kind].constraint:
             patterns()
-        elif kind in ("sphere", "circle"):
-            s = len(shapes)
-            approx = np.array([self._position(r) for r in ids])
-            shapes.append(fit_sphere(approx, item.label) if kind == "sphere" else fit_circle(approx, item.label))
+        elif KIND_TABLE[kind].shape is not None:        # its conditions, internal conditions and known radius
+            row = KIND_TABLE[kind].shape
+            shape = ("shape", len(shapes))
+            shapes.append(start_values(kind, np.array([self._position(r) for r in ids]), item.label))
             shape_ids.append(item.name)
             shape_kinds.append(kind)
             shape_refs.append(tuple(ids))
-            shape = ("shape", s)
-            if kind == "sphere":
-                pattern("sphere", [shape])
-                if item.value is not None:
-                    add("sphere_radius", [shape], item.value, item.sigma)
-            else:
-                pattern("circle_point", [shape])
-                pattern("circle_plane", [shape], centre=shapes[-1][:3])
-                if item.value is not None:
-                    add("circle_radius", [shape], item.value, item.sigma)
+            for name in row.conditions:
+                pattern(name, [shape], centre=shapes[-1][:3])
+            for name in row.internal:
+                add(name, [shape])
+            if item.value is not None:
+                add(row.radius, [shape], item.value, item.sigma)
         elif kind == "control_point":
             out += control_point_records(item, ids[0])
         else:

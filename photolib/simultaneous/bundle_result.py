@@ -5,9 +5,9 @@ import numpy as np
 
 from ..adjust import statistics as stats_module, terms as adj
 from ..generated.distances import point_point_distance
-from ..generated.shapes import circle_radius, sphere_radius
 from .attitude import GIMBAL_LOCK, near_gimbal_lock, opk_jacobian
 from .bundle_terms import PHOTO_COORDINATES
+from .shapes import radius, radius_gradient
 
 __all__ = ["BundleResult"]
 
@@ -18,7 +18,7 @@ class BundleResult:
     Attributes: ``photos`` {id: (6,)} exterior orientation (omega, phi,
     kappa, Xc, Yc, Zc); ``rotations`` {id: (3, 3)} R of each photo (the
     attitude the adjustment carries; omega, phi, kappa follow from it, see
-    :meth:`gimbal_lock`); ``points`` {id: (3,)}; ``shapes`` {item name: (4,)};
+    :meth:`gimbal_lock`); ``points`` {id: (3,)}; ``shapes`` {item name: its parameters (k,)};
     ``history`` [{iteration, max_correction, sigma0, datum_rows}];
     ``datum`` the DatumAnalysis at the solution (``datum_initial`` at the
     approximations); ``datum_method``; ``redundancy``; ``sigma0``;
@@ -36,7 +36,7 @@ class BundleResult:
         self.photos = {pid: P.photos[k].copy() for k, pid in enumerate(P.photo_ids)}
         self.rotations = {pid: P.rotations[k].copy() for k, pid in enumerate(P.photo_ids)}
         self.points = {qid: P.points[j].copy() for j, qid in enumerate(P.point_ids)}
-        self.shapes = {sid: P.shapes[s].copy() for s, sid in enumerate(P.shape_ids)}
+        self.shapes = {sid: P.shapes[s, :n].copy() for s, (sid, n) in enumerate(zip(P.shape_ids, P.shape_sizes))}
         self.shape_kinds = dict(zip(P.shape_ids, P.shape_kinds))
         self.history = iteration.history
         self.iterations = len(iteration.history)
@@ -89,7 +89,7 @@ class BundleResult:
         ids = {"photo": P.photo_ids, "point": P.point_ids, "shape": P.shape_ids}[kind]
         if key not in ids:
             raise KeyError(f"no {kind} {key!r} in the result")
-        return adj.Unknown(kind, [ids.index(key)])
+        return P.block(kind, [ids.index(key)])
 
     def _kind_of(self, key):
         P = self.parameters
@@ -99,7 +99,7 @@ class BundleResult:
         raise KeyError(f"{key!r} is neither a photo, a point nor a shape of the result")
 
     def covariance(self, key, a_posteriori=False):
-        """Covariance matrix of a photo (6 x 6), point (3 x 3) or shape (4 x 4) by id.
+        """Covariance matrix of a photo (6 x 6), point (3 x 3) or shape (k x k, its parameters) by id.
 
         A priori (sigma0 = 1: the standard deviations given are absolute),
         or scaled by the a posteriori variance factor.  A photo's is that of
@@ -122,7 +122,7 @@ class BundleResult:
         Q = np.block(blocks)
         if not attitude:
             T = _block_diagonal([opk_jacobian(self.rotations[k])[0] if self._kind_of(k) == "photo"
-                                 else np.eye(adj.SIZES[self._kind_of(k)]) for k in keys])
+                                 else np.eye(self._ref(self._kind_of(k), k).size) for k in keys])
             with np.errstate(invalid="ignore"):
                 Q = T @ Q @ T.T
         return Q * (self.sigma0 ** 2 if a_posteriori else 1.0)
@@ -170,22 +170,16 @@ class BundleResult:
         return value, sigma_from_variance(float((g @ Q @ g.T)[0, 0]), g, Q, f"distance {first}-{second}")
 
     def shape_radius(self, name):
-        """Radius of a sphere or circle item and its a priori standard deviation.
+        """Radius of a shape item (sphere, circle, ...) and its a priori standard deviation.
 
-        Sphere: r^2 = a^2 + b^2 + c^2 + d (Eq. (50)); the gradient comes from
-        the generated ``sphere_radius`` (dr = -dF / (dF/dr)).  Circle: R.
+        The radius by the kind's rule (photolib.simultaneous.shapes.radius: the
+        sphere's r^2 = a^2 + b^2 + c^2 + d of Eq. (50), the circle's R), its
+        gradient from the known-radius condition, dr = -dF/dp / (dF/dr).
         """
-        params = self.shapes[name]
-        kind = self.shape_kinds[name]
+        params, kind = self.shapes[name], self.shape_kinds[name]
         Q = self.covariance(name)
-        if kind == "sphere":
-            r = math.sqrt(params[:3] @ params[:3] + params[3])
-            _, J = sphere_radius(params, r)
-            g = -J["sphere"].reshape(4) / J["radius"].reshape(1)
-        else:
-            r = float(params[3])
-            _, J = circle_radius(params, r)
-            g = J["circle"].reshape(4)
+        r = radius(kind, params)
+        g = radius_gradient(kind, params, r)
         return r, sigma_from_variance(float(g @ Q @ g), g, Q, f"radius of {name!r}")
 
     def control_residuals(self):
@@ -250,11 +244,12 @@ class BundleResult:
 def sigma_from_variance(variance, g, Q, what):
     """sqrt(g Q g^t) of a propagated variance; 0 for a held quantity, whose variance is 0 +- round-off.
 
-    A value below zero by more than round-off (1e-9 of the sum of |g| |Q| |g|) means Q is
-    not a covariance matrix and is refused with a message naming ``what``.
+    A value below zero by more than round-off (1e-9 of the sum of |g| |Q| |g|, or of |g|^2 times
+    the largest element of Q: the round-off of a held parameter is that of the block it is in)
+    means Q is not a covariance matrix and is refused with a message naming ``what``.
     """
-    g = np.abs(np.asarray(g, dtype=float)).reshape(-1)
-    scale = float(g @ np.abs(np.asarray(Q, dtype=float)) @ g)
+    g, Q = np.abs(np.asarray(g, dtype=float)).reshape(-1), np.abs(np.asarray(Q, dtype=float))
+    scale = max(float(g @ Q @ g), float(g @ g) * float(Q.max(initial=0.0)))
     if not variance >= -1e-9 * scale:
         raise ValueError(f"{what}: propagated variance {variance:.3g} is negative beyond round-off "
                          f"(scale {scale:.3g}): the covariance matrix is not positive semidefinite")

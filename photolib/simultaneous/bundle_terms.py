@@ -4,9 +4,9 @@ Each control item of a :class:`photolib.simultaneous.bundle.Bundle` becomes cond
 instances (:class:`Record`: the generated function, the unknowns it
 touches, its observed value and sigma or none for a constraint); records
 of the same condition and kind are batched into one
-:class:`photolib.adjust.terms.Term`.  The shapes' extra parameters start from the
-algebraic fits :func:`fit_sphere` (Eq. (50)) and :func:`fit_circle`
-(Eq. (53)).
+:class:`photolib.adjust.terms.Term`.  The shapes' extra parameters start from
+the fit their kind names (photolib.simultaneous.shapes): the algebraic fits
+:func:`fit_sphere` (Eq. (50)) and :func:`fit_circle` (Eq. (53)) here.
 """
 from dataclasses import dataclass
 
@@ -14,14 +14,12 @@ import numpy as np
 
 from .. import conditions
 from ..adjust import errors, terms as adj
-from ..model import geometry
-from ..model.control import ControlError
 from ..sequential.closed_forms import circle_fit, sphere_fit
 
-__all__ = ["BundleError", "PHOTO_COORDINATES", "fit_sphere", "fit_circle",
-    "onto_shape"]
+__all__ = ["BundleError", "PHOTO_COORDINATES", "fit_sphere", "fit_circle"]
 
 PHOTO_COORDINATES = "photo coordinates"
+FLAT = 1e-9                     # singular values below FLAT x the largest: the points span fewer dimensions
 
 
 class BundleError(errors.InputError):
@@ -29,7 +27,7 @@ class BundleError(errors.InputError):
 
 
 # ----------------------------------------------------------------------------
-# algebraic fits for the initial values of shape parameters
+# algebraic fits for the start values of the sphere and the circle (photolib.simultaneous.shapes)
 
 
 def fit_sphere(points, label="sphere"):
@@ -45,33 +43,6 @@ def fit_circle(points, label="circle"):
     centre, radius, _ = circle_fit(np.asarray(points, dtype=float), label)
     return np.r_[centre, radius]
 
-
-def onto_shape(params, s, shape_refs):
-    """Move the points of shape s that are on no other shape onto it, Eq. (50) or (53) (in place).
-
-    ``shape_refs``: the (kind, index) members of every shape ("station" or "point").
-    Used by the approach (photolib.simultaneous.approach.approach_start) so that the start satisfies the shape.
-
-    An exact shape condition that is not satisfied feels the scale in proportion to its misclosure
-    (photolib.simultaneous.datum.analyse); the first solve then absorbs the misclosure by the cheapest motion --
-    with photo coordinates far stiffer than the observed distances, a change of scale many times the
-    network -- and the adjustment creeps back at a rate of about 0.65 per iteration.  On the shape,
-    the condition is invariant to the similarity and the scale is left to the distances.
-    """
-    shared = np.zeros(len(params.points), dtype=int)          # the number of shapes each point is on
-    for refs in shape_refs:
-        for kind, n in refs:
-            shared[n] += kind == "point"
-    refs = shape_refs[s]
-    X = np.array([params.photos[n, 3:] if kind == "station" else params.points[n] for kind, n in refs])
-    if params.shape_kinds[s] == "sphere":
-        a = params.shapes[s]
-        moved = geometry.onto_sphere(X, a[:3], np.sqrt(max(a[3] + a[:3] @ a[:3], 0.0)))
-    else:
-        moved = geometry.onto_circle(X, params.shapes[s][:3], params.shapes[s][3], geometry.fit_circle(X).normal)
-    for (kind, n), x in zip(refs, moved):
-        if kind == "point" and shared[n] == 1:
-            params.points[n] = x
 
 
 @dataclass
@@ -164,8 +135,8 @@ def batch(records):
                 index = np.array([r.refs[u][1] for r in recs], dtype=int)
                 if kind == "station":
                     args.append(adj.Unknown("photo", index, (3, 6)))
-                else:
-                    args.append(adj.Unknown(kind, index))
+                else:                                   # a shape: its parameters, the size of the block
+                    args.append(adj.Unknown(kind, index, (0, size) if kind == "shape" else None))
                 u += 1
         terms.append(adj.Term(name, args, [r.label for r in recs], recs[0].kind, rows))
     return terms

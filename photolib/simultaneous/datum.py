@@ -10,8 +10,8 @@ The analysis: the *datum matrix* G (unknowns x 7) holds the infinitesimal
 similarity applied to every unknown -- its blocks are the Jacobians, at
 the identity, of the generated ``point_similarity``,
 ``exterior_orientation_similarity_increment`` (a photo's attitude
-increment, at any attitude), ``sphere_similarity`` and
-``circle_similarity`` -- and J G, J the Jacobian of all observations and
+increment, at any attitude) and the similarity condition of every shape
+kind (photolib.model.kinds, ``sphere_similarity``, ``circle_similarity``, ...) -- and J G, J the Jacobian of all observations and
 constraints, says what each condition feels of each transformation.  The
 rows of J G (each scaled by the size of its row of J) are stacked and
 their singular values computed: a transformation t with J G t = 0 is
@@ -41,9 +41,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import conditions
 from ..adjust.errors import AdjustmentError
 from ..adjust.terms import GlobalRows, Unknown, evaluate_term
 from ..generated import datum as _similarity
+from ..model.kinds import KIND_TABLE
 from ..model.transformations import TRANSFORMATIONS, in_words
 
 __all__ = ["DatumError", "DatumAnalysis", "datum_matrix", "analyse",
@@ -72,7 +74,7 @@ def centre_and_size(parameters):
 
 
 def datum_matrix(parameters, centre=None, size=None):
-    """Blocks of G: {"photo": (P, 6, 7), "point": (M, 3, 7), "shape": (S, 4, 7)}.
+    """Blocks of G: {"photo": (P, 6, 7), "point": (M, 3, 7), "shape": (S, W, 7)}.
 
     Column order (s, omega, phi, kappa, Cx, Cy, Cz) of Eq. (1) about the
     centroid; the scale and rotation columns are divided by the size L of
@@ -89,12 +91,13 @@ def datum_matrix(parameters, centre=None, size=None):
     _, J = _similarity.exterior_orientation_similarity_increment(
         IDENTITY, increments, np.zeros(6), centre, parameters.rotations.reshape(-1, 9))
     G["photo"] = J["orientation"].reshape(-1, 6, 7) * columns
-    shapes = np.zeros((len(parameters.shapes), 4, 7))
-    for kind, function in (("sphere", _similarity.sphere_similarity), ("circle", _similarity.circle_similarity)):
+    shapes = np.zeros(parameters.shapes.shape + (7,))
+    for kind in dict.fromkeys(parameters.shape_kinds):      # each kind's similarity condition, from its row
         rows = [i for i, k in enumerate(parameters.shape_kinds) if k == kind]
-        if rows:
-            _, J = function(IDENTITY, parameters.shapes[rows], np.zeros(4), centre)
-            shapes[rows] = J["orientation"].reshape(-1, 4, 7)
+        shape = KIND_TABLE[kind].shape
+        _, J = conditions.evaluate(shape.similarity, IDENTITY, parameters.shapes[rows, :shape.size],
+                                   np.zeros(shape.size), centre)
+        shapes[rows, :shape.size] = J["orientation"].reshape(-1, shape.size, 7)
     G["shape"] = shapes * columns
     return G
 

@@ -20,7 +20,8 @@ from ..model.kinds import KIND_TABLE, START_PRIORITY
 from ..model.rotation import opk_from_matrix, rotation_opk
 from ..sequential.absolute_orientation import absolute_orientation
 from . import intersection, relative, resection
-from .bundle_terms import BundleError, fit_circle, fit_sphere
+from .bundle_terms import BundleError
+from .shapes import radius, start_values
 
 __all__ = ["initial_values", "photo_in_object_space"]
 
@@ -143,7 +144,10 @@ def _sequential_orientation(bundle, model, exteriors, up, report):
         elif KIND_TABLE[item.kind].partial and len(inside) >= KIND_TABLE[item.kind].min_points:
             items.append(replace(item, points=tuple(inside)))
     report["absolute_orientation_items"], report["absolute_orientation_skipped"] = [], []
-    parameters, R = _absolute_orientation(model, cameras, items, up, report)
+    oriented = [item for item in items if KIND_TABLE[item.kind].sequential]   # not the simultaneous-only kinds
+    parameters, R = _absolute_orientation(model, cameras, oriented, up, report)
+    report["absolute_orientation_skipped"] += [f"{item.name}: a {item.kind} is a kind of the simultaneous system "
+                                               "only" for item in items if not KIND_TABLE[item.kind].sequential]
     # Eq. (2): the scale from the known distances the model holds, where the orientation did not fix it
     lookup = {**model, **cameras}
     ratios = [item.value / np.linalg.norm(parameters[0] * np.subtract(lookup[item.points[0]], lookup[item.points[1]]))
@@ -157,7 +161,7 @@ def _sequential_orientation(bundle, model, exteriors, up, report):
 
 
 def _radius_ratios(items, lookup, scale):
-    """Eq. (2) with known radii: value / radius fitted to the model points of each valued sphere or circle.
+    """Eq. (2) with known radii: value / radius fitted to the model points of each valued shape (sphere, circle).
 
     A radius fixes the scale only (not the attitude nor the position), so
     the sequential orientation skips it; the ratio still brings a model of
@@ -167,16 +171,15 @@ def _radius_ratios(items, lookup, scale):
     """
     out = []
     for item in items:
-        if item.kind not in ("sphere", "circle") or item.value is None:
+        if KIND_TABLE[item.kind].shape is None or item.value is None:
             continue
         X = scale * np.array([lookup[p] for p in item.points], dtype=float)
         try:
-            shape = fit_sphere(X, item.name) if item.kind == "sphere" else fit_circle(X, item.name)
+            r = radius(item.kind, start_values(item.kind, X, item.name))
         except ControlError:
             continue
-        radius = np.sqrt(shape[:3] @ shape[:3] + shape[3]) if item.kind == "sphere" else shape[3]
-        if np.isfinite(radius) and radius > 0:
-            out.append(item.value / radius)
+        if np.isfinite(r) and r > 0:
+            out.append(item.value / r)
     return out
 
 

@@ -17,11 +17,7 @@ from .collinearity import attitude, attitude_matrix, exterior_increment
 from .core import Block, Condition, point
 from .rotation import R_opk
 from .shapes import circle, sphere
-
-s, Omega, Phi, Kappa = sp.symbols("s Omega Phi Kappa", real=True)
-Cx, Cy, Cz = sp.symbols("C_x C_y C_z", real=True)
-orientation = Block("orientation", "orientation", (s, Omega, Phi, Kappa, Cx, Cy, Cz))
-reduction = Block("reduction_point", "constant", sp.symbols("X_r Y_r Z_r", real=True))
+from .similarity import Omega, Phi, Kappa, orientation, reduction, s, similar as _similar
 
 omega, phi, kappa = sp.symbols("omega phi kappa", real=True)
 Xc, Yc, Zc = sp.symbols("X_c Y_c Z_c", real=True)
@@ -30,12 +26,6 @@ exterior_observed = Block("exterior_observed", "observation",
                           sp.symbols("omega_o phi_o kappa_o X_co Y_co Z_co", real=True))
 object_point = point("object_point", "j")
 coordinates = Block("control_coordinates", "observation", sp.symbols("X_o Y_o Z_o", real=True))
-
-
-def _similar(X):
-    """X' = s R (X - X_r) + X_r + C, Eq. (1) about the reduction point X_r."""
-    Xr = sp.Matrix(reduction.symbols)
-    return s * R_opk(Omega, Phi, Kappa) * (sp.Matrix(X) - Xr) + Xr + sp.Matrix([Cx, Cy, Cz])
 
 
 def _opk(M):

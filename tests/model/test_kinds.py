@@ -2,21 +2,26 @@
 from dataclasses import fields
 import math
 
+import numpy as np
 import pytest
 
 from photolib import conditions
-from photolib.model import control, kinds
+from photolib.adjust.terms import SHAPE_UNITS
+from photolib.model import control, geometry, kinds
 from photolib.model.control import ControlError, ControlItem
 from photolib.project import format as project_format
 from photolib.simulation.mission import simulate_mission
+from photolib.simultaneous import shapes
 from photolib.simultaneous.bundle import Bundle
 
-EVERY_KIND = ("distance", "angle", "horizontal_angle", "vertical_angle", "vertical_plane", "horizontal_plane",
-              "plane", "vertical_line", "horizontal_line", "line", "sphere", "circle", "control_point")
+PAPER_KINDS = ("distance", "angle", "horizontal_angle", "vertical_angle", "vertical_plane", "horizontal_plane",
+               "plane", "vertical_line", "horizontal_line", "line", "sphere", "circle", "control_point")
+#: every row of the table: a new kind is tested here without a change of this file
+EVERY_KIND = kinds.KINDS
 
 
 def test_the_table_holds_every_kind_the_paper_uses():
-    assert kinds.KINDS == EVERY_KIND
+    assert [k for k in kinds.KINDS if k in PAPER_KINDS] == list(PAPER_KINDS)
     assert control.KINDS == kinds.KINDS
 
 
@@ -32,7 +37,8 @@ def test_every_kind_has_every_field(name):
     assert (row.unit is None) == (row.value == "none"), f"{name}: a unit needs a value and back"
     assert isinstance(row.cameras, bool) and isinstance(row.constraint, bool)
     assert all(isinstance(a, str) and a for a in row.axes)
-    assert row.simultaneous and row.sequential, f"{name}: no conditions"
+    assert row.simultaneous, f"{name}: no conditions"
+    assert row.sequential or name not in PAPER_KINDS, f"{name}: a kind of the paper without sequential conditions"
     assert isinstance(row.priority, int)
     assert isinstance(row.colour, str) and row.colour
     assert not (row.constraint and row.value != "none"), f"{name}: a constraint takes no value"
@@ -44,7 +50,7 @@ def test_every_kind_maps_to_conditions_of_the_catalogue(name):
     for condition in row.simultaneous + row.sequential:
         assert condition in conditions.SPECS, f"{name}: condition {condition!r} is not in the catalogue"
     for condition, need in row.patterns:
-        assert condition in row.simultaneous and condition in row.sequential
+        assert condition in row.simultaneous and (condition in row.sequential or not row.sequential)
         assert need >= row.min_points
         assert len(conditions.instances(condition, need)) >= 1, f"{name}: {condition} has no instance at {need}"
 
@@ -69,7 +75,8 @@ def test_the_derived_views_follow_the_table():
     table = kinds.KIND_TABLE
     assert control.MIN_POINTS == {k: r.min_points for k, r in table.items()}
     assert set(control.EXACT_POINTS) == {k for k, r in table.items() if not r.partial}
-    assert set(project_format.LENGTH_VALUED) == {"distance", "sphere", "circle"}
+    assert set(project_format.LENGTH_VALUED) == {k for k, r in table.items() if r.unit == "length"}
+    assert {"distance", "sphere", "circle"} <= set(project_format.LENGTH_VALUED)
     assert set(project_format.ANGLE_VALUED) == {"angle", "horizontal_angle", "vertical_angle"}
     assert set(project_format.VALUE_REQUIRED) == {"distance", "angle"}
     assert set(project_format.NO_VALUE) == {k for k, r in table.items() if r.constraint}
@@ -119,3 +126,48 @@ def test_the_bundle_builds_only_the_conditions_of_the_kinds_row(bundle, name):
     row = kinds.KIND_TABLE[name]
     assert built and built <= set(row.simultaneous), f"{name}: built {built}, table {row.simultaneous}"
     assert {c for c, need in row.patterns if len(item.points) >= need} <= built
+
+
+@pytest.mark.parametrize("name", kinds.SHAPE_KINDS)
+def test_every_shape_kind_has_a_complete_shape_row(name):
+    """The shape parameters of a kind: units the kernel scales, conditions of the catalogue on a shape block of
+    that size, internal conditions on the shape alone, a known-radius condition, its similarity, its rules."""
+    row = kinds.KIND_TABLE[name]
+    shape = row.shape
+    assert shape.size >= 4 and set(shape.units) <= set(SHAPE_UNITS)
+    assert shape.units[:3] == ("length",) * 3 and shape.position, f"{name}: the first three are its position"
+    assert shape.spans in (2, 3)
+    assert row.unit == "length" and row.value == "optional" and not row.constraint, f"{name}: an optional radius"
+    for condition in shape.conditions + shape.internal + (shape.radius,):
+        assert condition in row.simultaneous, f"{name}: {condition} not among its simultaneous conditions"
+    for condition in shape.conditions + shape.internal + (shape.radius, shape.similarity):
+        blocks = conditions.spec(condition)["blocks"]
+        sizes = [size for _, role, size in blocks if role == "shape"]
+        assert sizes == [shape.size], f"{name}: {condition} has shape blocks {sizes}, not one of {shape.size}"
+    for condition in shape.conditions:
+        assert conditions.point_blocks(condition) and len(conditions.instances(condition, row.min_points))
+    for condition in shape.internal:
+        assert [role for _, role, _ in conditions.spec(condition)["blocks"]] == ["shape"]
+    assert [role for _, role, _ in conditions.spec(shape.radius)["blocks"]] == ["shape", "observation"]
+    assert shape.fit in shapes.FITS and shape.onto in ("sphere", "circle", "conditions")
+    assert shape.radius_of in shape.names or callable(getattr(geometry, shape.radius_of, None))
+
+
+def test_the_shape_kinds_are_the_rows_with_shape_parameters():
+    assert {"sphere", "circle"} <= set(kinds.SHAPE_KINDS)
+    assert all((kinds.KIND_TABLE[k].shape is not None) == (k in kinds.SHAPE_KINDS) for k in kinds.KINDS)
+
+
+def test_a_kind_without_sequential_conditions_is_named_simultaneous_only(monkeypatch):
+    """A row with no sequential conditions (a kind the paper does not have) is refused by name by the
+    sequential absolute orientation, not crashed on."""
+    from dataclasses import replace
+    from photolib.sequential.absolute_orientation import absolute_orientation
+    monkeypatch.setitem(kinds.KIND_TABLE, "sphere", replace(kinds.KIND_TABLE["sphere"], sequential=()))
+    u = np.array([[0.3, 0.4, 0.5], [-0.6, 0.2, 0.1], [0.1, -0.7, 0.3], [0.5, 0.5, -0.4], [-0.2, -0.3, -0.8]])
+    points = {f"b{i}": 2.0 * v / np.linalg.norm(v) for i, v in enumerate(u)}
+
+    class Model:
+        model_points, camera_stations, sigma = points, {}, None
+    with pytest.raises(ControlError, match=r"'boulder' \(sphere\): a sphere is a kind of the simultaneous system only"):
+        absolute_orientation(Model, [ControlItem("sphere", tuple(points), name="boulder")])
