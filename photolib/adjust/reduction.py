@@ -13,7 +13,12 @@ normal equations for the photos and the global multipliers::
 
     S = [N_yy  C_y^T; C_y  0] - sum_g K_g^T M_g^-1 K_g,
 
-so the cost grows linearly with the number of points.
+so the cost grows linearly with the number of points.  The sum is taken
+as dense matrix products over pieces of groups that observe few photos
+(:func:`_subtract_coupling`).  Above ITERATIVE_PHOTOS photos S is not
+formed: the reduced system is solved by projected conjugate gradients with
+matrix-free products S v (photolib.adjust.pcg); then blocks of the inverse
+(the statistics) are not available.
 :class:`DenseSolution` solves the whole bordered system at once (a
 reference for tiny problems and tests).  Both give blocks of the inverse,
 the cofactor matrix Q_xx, through ``cofactor(r, c)``.
@@ -180,18 +185,28 @@ def _chunks(groups, d, w, budget=3_000_000):
         yield groups[start:start + per]
 
 
-def _slot_pair_blocks(L, e, K):
-    """Photo-pair blocks (flat, (P+1)^2 x 36) of sum_g K_a^T M_g^-1 K_b over the slot pairs a <= b of
-    each group, the pairs a == b at half weight: S_yy -= H + H^T (H these blocks as a matrix)."""
+def _subtract_coupling(S_yy, L, e, K):
+    """S_yy -= sum_g K_g^T M_g^-1 K_g of one class of groups, as dense products of pieces of groups.
+
+    The groups are sorted by their first photo and taken a few hundred at a
+    time: the photos a piece observes are few, so its K and X = M^-1 K are
+    small dense matrices over those photos and K^T X one matrix product
+    (BLAS) added into their rows and columns of S_yy.
+    """
     n, d, w = len(e.groups), e.d, e.w
-    a, b = np.triu_indices(w)
-    Kb, Xb = K.reshape(n, d, w, 6), e.X.reshape(n, d, w, 6)
-    blocks = Kb[:, :, a].transpose(0, 2, 3, 1) @ Xb[:, :, b].transpose(0, 2, 1, 3)     # (n, pairs, 6, 6)
-    blocks[:, a == b] *= 0.5
     photo = L.slot_photo[e.groups, :w]
-    pair = photo[:, a] * (L.n_photos + 1) + photo[:, b]
-    return np.bincount((pair[:, :, None] * 36 + np.arange(36)).reshape(-1), blocks.reshape(-1),
-                       minlength=(L.n_photos + 1) ** 2 * 36)
+    order = np.argsort(photo[:, 0], kind="stable")
+    size = max(1, 768 // d)
+    for start in range(0, n, size):
+        rows = order[start:start + size]
+        photos, local = np.unique(photo[rows], return_inverse=True)
+        m, width = len(rows), 6 * len(photos)
+        columns = (6 * local.reshape(m, w)[:, :, None] + np.arange(6)).reshape(m, 1, 6 * w)
+        index = (np.arange(m)[:, None, None], np.arange(d)[None, :, None], columns)
+        Kd, Xd = np.zeros((m, d, width)), np.zeros((m, d, width))
+        Kd[index], Xd[index] = K[rows], e.X[rows]
+        address = (6 * photos[:, None] + np.arange(6)).reshape(-1)
+        S_yy[np.ix_(address, address)] -= Kd.reshape(m * d, width).T @ Xd.reshape(m * d, width)
 
 
 @dataclass
@@ -236,7 +251,6 @@ class ReducedSolution:
         self.rhs_global = bk.copy()                      # -F of the global rows (for messages)
         self.eliminations = []
         self.iterative = self._choose_iterative(iterative, B)
-        coupling = np.zeros((L.n_photos + 1) ** 2 * 36)       # photo-pair blocks of sum K^T M^-1 K (a <= b)
         for d, w, groups in L.classes:
             for part in _chunks(groups, d, w):
                 e, K = self._eliminate(part, d, w, B)
@@ -245,7 +259,7 @@ class ReducedSolution:
                 if self.iterative:                          # S is never formed: products S v (photolib.adjust.pcg)
                     e.K = K
                 else:
-                    coupling += _slot_pair_blocks(L, e, K)
+                    _subtract_coupling(S_yy, L, e, K)
                 by -= np.bincount(idx.reshape(-1), _mv(Kt, e.t).reshape(-1),
                                   minlength=self.ny)
                 if self.nk:
@@ -265,8 +279,6 @@ class ReducedSolution:
         if self.iterative:
             self._solve_iterative(S_yy, S_yk, S_kk, by, bk)
             return
-        half = coupling.reshape(L.n_photos + 1, L.n_photos + 1, 6, 6).transpose(0, 2, 1, 3).reshape(self.ny, self.ny)
-        S_yy -= half + half.T
         full = np.block([[S_yy, S_yk], [S_yk.T, S_kk]])
         self.S = full[np.ix_(keep, keep)]
         self.b = np.concatenate([by, bk])[keep]
