@@ -15,7 +15,8 @@ import numpy as np
 
 from .project.adjustment import adjust_project
 from .project.files import read_project
-from .report.bundle import bundle_report, bundle_result_dict
+from .project.json_rows import JsonTable
+from .report.review import project_report, project_result
 
 __all__ = ["read_project", "adjust", "Adjustment"]
 
@@ -38,12 +39,12 @@ class Adjustment:
 
     def report(self):
         """The report (photolib.report.document.Report: ``to_text()``, ``to_markdown()``)."""
-        return bundle_report(self.project, self.result, start=self.start)
+        return project_report(self.project, self.result, self.start)
 
     def to_dict(self):
         """The ``photolib-result`` dict, the content of ``photolib adjust --out``."""
         if self._dict is None:
-            self._dict = bundle_result_dict(self.project, self.result)
+            self._dict = _plain(project_result(self.project, self.result))
         return self._dict
 
     @property
@@ -70,6 +71,11 @@ class Adjustment:
                 "v": _array([[r["vx"], r["vy"]] for r in rows], 2),
                 "redundancy_number": _array([r["redundancy_number"] for r in rows], 2),
                 "w": _array([r["w"] for r in rows], 2)}
+
+
+def _plain(result):
+    """The result dict with its column sections (photolib.project.json_rows.JsonTable) as lists of dicts."""
+    return {key: value.dicts() if isinstance(value, JsonTable) else value for key, value in result.items()}
 
 
 def _array(rows, width):

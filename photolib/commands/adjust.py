@@ -21,9 +21,9 @@ from ..project.checks import ProjectError
 from ..project.adjustment import adjust_project, needs_approximations
 from ..project.files import format_json_chunks, read_project
 from ..project.outputs import STDOUT, OutputError, plan_outputs, write_planned
-from ..report.bundle import bundle_report, bundle_result_sections, stalled
-from ..report.document import Display
-from ..report.snooping import snoop, snooping_dict, snooping_section
+from ..report.bundle import stalled
+from ..report.review import project_report, project_result
+from ..report.snooping import snoop
 
 HELP = "adjust a project file (bundle with relative control); report, --out JSON, --figures"
 
@@ -282,16 +282,8 @@ def run(args):
         result, start_report, snooping = solved
         if snooping is not None:
             project = snooping.project
-        report = bundle_report(project, result, start=start_report)
-        if snooping is not None:
-            snooping_section(report, snooping, Display(project.units))
-
-        def result_dict():
-            out = bundle_result_sections(project, result)
-            if snooping is not None:
-                out["snooping"] = snooping_dict(snooping, Display(project.units))
-            return out
-        return report, result_dict, lambda: _bundle_figures(project, result)
+        return (project_report(project, result, start_report, snooping),
+                lambda: project_result(project, result, snooping), lambda: _bundle_figures(project, result))
 
     return run_file(args, source, read_project, "the adjustment", describe, solve, outputs_of)
 

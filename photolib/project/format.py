@@ -108,6 +108,9 @@ class Project:
     options: dict
     control_origin: list = field(default_factory=list)  # where each control item was written
     title: str = ""
+    excluded: list = field(default_factory=list)        # project.exclusions.Exclusion: left out by "use": false
+    checks: list = field(default_factory=list)          # check distances ("check": true), not adjusted
+    check_origin: list = field(default_factory=list)    # where each check distance was written
 
     def photo_ids(self):
         return [p.id for p in self.photos]
@@ -142,12 +145,12 @@ class ModelProject:
         return [p.id for p in self.model_points]
 
 
-CONTROL_FIELDS = ("type", "points", "value", "sigma", "name", "axis")
+CONTROL_FIELDS = ("type", "points", "value", "sigma", "name", "axis", "use", "check")
 PROJECT_SECTIONS = ("format", "version", "title", "units", "cameras", "photos", "points", "photo_coordinates",
                     "control", "options")
-PHOTO_FIELDS = ("id", "focal_length", "principal_point", "exterior")
+PHOTO_FIELDS = ("id", "focal_length", "principal_point", "exterior", "use")
 POINT_FIELDS = ("id", "approximate", "control")
-PHOTO_COORDINATE_FIELDS = ("photo", "point", "x", "y", "sigma")
+PHOTO_COORDINATE_FIELDS = ("photo", "point", "x", "y", "sigma", "use")
 PROJECT_OPTIONS = ("datum", "max_iterations", "tolerance", "photo_coordinate_sigma")
 
 #: the accepted ranges of the iteration options (a tolerance below round-off can never be met;

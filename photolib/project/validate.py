@@ -16,6 +16,7 @@ from .cameras import expand_cameras
 from .checks import (Errors, id_field, id_problem, is_number, _label, number_field, object_list, quote, short,
                      sigma_field, text_field, type_name, unknown_fields, vector_field)
 from .control_fields import BAD, control_items, _point_control
+from .exclusions import flags, leave_out
 from .format import (ANGLE_UNITS, CAMERA_STATION_FIELDS, DEFAULT_MODEL_OPTIONS, DEFAULT_OPTIONS,
                      EXTERIOR_ANGLES, EXTERIOR_POSITION, LENGTH_UNITS, MAX_ITERATIONS_RANGE, MODEL_FORMAT,
                      MODEL_OPTIONS, MODEL_POINT_FIELDS, MODEL_SECTIONS, PHOTO_COORDINATE_FIELDS, PHOTO_FIELDS,
@@ -93,15 +94,26 @@ def validate_project(data, source="<project>"):
     options = _project_options(errors, data, units, set(photo_ids), set(point_ids))
     observations, links = _photo_coordinates(errors, data, units, photo_ids, point_ids, options)
     control, origin = control_items(errors, data, units, set(point_ids), set(photo_ids))
+    unused, checks = flags(errors, data)
+    photos, observations, links, control, origin, checked, excluded = leave_out(
+        errors, unused, checks, photos, observations, links, control, origin, _held_photos(options))
+    photo_ids = {pid: i for pid, i in photo_ids.items() if i not in unused["photos"]}
     full = {c.points[0] for c, _ in point_control if all(v is not None for v in c.value)}
     full |= {c.points[0] for c in control if c.kind == "control_point" and all(v is not None for v in c.value)}
-    _coverage(errors, photo_ids, point_ids, links, full)
+    _coverage(errors, photo_ids, point_ids, links, full,
+              after=" once the entries with \"use\": false are left out" if excluded else "")
     errors.raise_if_any()
     control_points = [c for c, _ in point_control]
     return Project(source=source, units=units, photos=photos, points=points, photo_coordinates=observations,
                    control=control_points + control,
                    control_origin=[w for _, w in point_control] + origin,
-                   options=options, title=data.get("title") or "")
+                   options=options, title=data.get("title") or "", excluded=excluded,
+                   checks=[c for c, _ in checked], check_origin=[w for _, w in checked])
+
+
+def _held_photos(options):
+    """The photo ids the datum holds name (checked against the excluded photos)."""
+    return [ids[0] for what, ids, _ in options["datum"].holds if what == "photo"]
 
 
 def _photos(errors, data, units):
@@ -316,7 +328,7 @@ def _photo_coordinates(errors, data, units, photo_ids, point_ids, options):
     return out, links
 
 
-def _coverage(errors, photo_ids, point_ids, links, fully_controlled=()):
+def _coverage(errors, photo_ids, point_ids, links, fully_controlled=(), after=""):
     """Each point on at least two photos (one for a full control point), each photo with three points.
 
     ``links`` are the (photo, point) pairs of the photo coordinates whose ids
@@ -331,16 +343,16 @@ def _coverage(errors, photo_ids, point_ids, links, fully_controlled=()):
         where = f"points[{i}] (id {quote(pid, 40)})"
         n = photos_of[pid]
         if not n:
-            errors.add(where, "a point on no photo: it has no photo_coordinates")
+            errors.add(where, "a point on no photo: it has no photo_coordinates" + after)
         elif n == 1 and pid not in fully_controlled:
             photo_of = photo_of or {point: photo for photo, point in links}
-            errors.add(where, f"observed on one photo only ({quote(photo_of[pid])}); an object point needs at least "
-                       "two (or all three control coordinates)")
+            errors.add(where, f"observed on one photo only ({quote(photo_of[pid])}){after}; an object point needs "
+                       "at least two (or all three control coordinates)")
     for pid, i in photo_ids.items():
         n = points_on[pid]
         if n < 3:
-            errors.add(f"photos[{i}] (id {quote(pid, 40)})", f"has {n} photo coordinate{'s' if n != 1 else ''}; "
-                       "at least 3 points are needed to fix its exterior orientation")
+            errors.add(f"photos[{i}] (id {quote(pid, 40)})", f"has {n} photo coordinate{'s' if n != 1 else ''}"
+                       f"{after}; at least 3 points are needed to fix its exterior orientation")
 
 
 def validate_model(data, source="<model>"):
