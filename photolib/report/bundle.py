@@ -403,13 +403,16 @@ def bundle_result_sections(project, result):
                         "status": dict(result.datum.status), "free": list(result.datum.free),
                         "singular_values": [float(s) for s in result.datum.singular_values]}
     photo_cov = result.photo_covariances()
+    in_file_units = np.array([show.angle(1.0)] * 3 + [show.length(1.0)] * 3)   # omega phi kappa X Y Z
+    photo_cov_file = symmetric(photo_cov * in_file_units[:, None] * in_file_units[None, :])
     locked = set(result.gimbal_lock())
     out["photos"] = []
     for k, (pid, e) in enumerate(result.photos.items()):
         s = np.sqrt(np.clip(np.diagonal(photo_cov[k]), 0.0, None))
         convert = [show.angle] * 3 + [show.length] * 3
         photo = {"id": pid, "exterior": {n: f(v) for n, f, v in zip(EXTERIOR_NAMES, convert, e)},
-                 "sigma": {n: _finite_or_none(f(v)) for n, f, v in zip(EXTERIOR_NAMES, convert, s)}}
+                 "sigma": {n: _finite_or_none(f(v)) for n, f, v in zip(EXTERIOR_NAMES, convert, s)},
+                 "covariance": [[_finite_or_none(v) for v in row] for row in photo_cov_file[k]]}
         if pid in locked:
             photo["gimbal_lock"] = True
             photo["rotation_matrix"] = [[float(v) for v in row] for row in result.rotations[pid]]
@@ -426,11 +429,18 @@ def bundle_result_sections(project, result):
 
 
 def _point_rows(result, to_m):
-    """The adjusted points and their a priori standard deviations, in the file's length unit."""
-    sigma = np.sqrt(np.clip(np.diagonal(result.point_covariances(), axis1=1, axis2=2), 0.0, None))
+    """The adjusted points, their a priori standard deviations and 3 x 3 covariances, in the file's length unit."""
+    covariance = result.point_covariances()
+    sigma = np.sqrt(np.clip(np.diagonal(covariance, axis1=1, axis2=2), 0.0, None))
     X = np.asarray(result.parameters.points, dtype=float).reshape(-1, 3) / to_m
     return JsonTable([("id", list(result.points), "value"), ("X", X[:, 0], "number"), ("Y", X[:, 1], "number"),
-                      ("Z", X[:, 2], "number"), ("sigma", sigma / to_m, "number")])
+                      ("Z", X[:, 2], "number"), ("sigma", sigma / to_m, "number"),
+                      ("covariance", symmetric(covariance) / to_m**2, "number")])
+
+
+def symmetric(covariances):
+    """(C + C^T) / 2 of a stack of covariance matrices: the cofactor blocks are symmetric but for round-off."""
+    return (covariances + np.swapaxes(covariances, -1, -2)) / 2
 
 
 def _photo_coordinate_rows(project, observations, to_photo):
