@@ -1,5 +1,6 @@
 """COLMAP text models in and out: the pixel and pose conventions, the round trips, relative control added."""
 import json
+from pathlib import Path
 import math
 
 import numpy as np
@@ -304,3 +305,35 @@ def test_texts_round_trip_bit_for_bit(tmp_path, rng):
     assert colmap_texts(read_colmap(tmp_path / "copy")) == colmap_texts(model)
     with pytest.raises(ColmapFileError, match="not a folder"):
         read_colmap(tmp_path / "nowhere")
+
+
+def documented_pixel_project():
+    """The complete project in pixels of docs/project-format.md (a Brown camera with distortion)."""
+    text = (Path(__file__).resolve().parents[2] / "docs" / "project-format.md").read_text()
+    blocks = [json.loads(b.split("```", 1)[0]) for b in text.split("```json\n")[1:]
+              if b.lstrip().startswith("{") and '"photolib-project"' in b[:80] and "..." not in b.split("```", 1)[0]]
+    return next(b for b in blocks if "cameras" in b)
+
+
+def test_a_brown_camera_goes_to_colmap_as_its_opencv_equivalent(tmp_path):
+    """Exported (approximations) and imported again, the Brown camera measures the same ideal image points."""
+    data = documented_pixel_project()
+    write_colmap(tmp_path, colmap_from_project(data))
+    camera = next(iter(read_colmap(tmp_path).cameras.values()))
+    assert camera.model == "OPENCV"                     # k1, k2, p1, p2 (k3 = 0)
+    again = project_from_colmap(read_colmap(tmp_path))
+    pitch = data["cameras"][0]["pixel_pitch"]
+    before, after = validate_project(data, "docs"), validate_project(again, "again")
+    ideal = [np.array([o.xy for o in p.photo_coordinates]) / (s * 1e-3) for p, s in ((before, pitch), (after, PITCH))]
+    np.testing.assert_allclose(ideal[1], ideal[0], rtol=0, atol=1e-9)          # pixels
+    assert [m["x"] for m in again["photo_coordinates"]] == [m["x"] for m in data["photo_coordinates"]]
+
+
+def test_the_import_command_writes_the_project(tmp_path, rng, capsys):
+    hand_written_model(tmp_path, rng)
+    out = tmp_path / "project.json"
+    assert main(["import", "colmap", str(tmp_path), "--out", str(out), "--sigma", "0.5", "--pixel-pitch", "0.004"]) == 0
+    assert "5 cameras, 5 photos, 12 points, 60 photo coordinates" in capsys.readouterr().err
+    written = json.loads(out.read_text())
+    assert written == project_from_colmap(read_colmap(tmp_path), sigma=0.5, pixel_pitch=0.004)
+    assert main(["import", "colmap", str(tmp_path), "--out", str(out), "--sigma", "0"]) == 2
