@@ -337,3 +337,17 @@ def test_the_import_command_writes_the_project(tmp_path, rng, capsys):
     written = json.loads(out.read_text())
     assert written == project_from_colmap(read_colmap(tmp_path), sigma=0.5, pixel_pitch=0.004)
     assert main(["import", "colmap", str(tmp_path), "--out", str(out), "--sigma", "0"]) == 2
+
+
+def test_full_opencv_without_rational_terms_is_opencv_with_k3(tmp_path, rng, capsys):
+    hand_written_model(tmp_path, rng)
+    cameras = (tmp_path / "cameras.txt").read_text()
+    full = "5 FULL_OPENCV 4000 3000 3050.0 3050.0 1990.0 1510.0 -0.045 0.011 0.0007 -0.0004 0.002 0.0 0.0 0.0"
+    (tmp_path / "cameras.txt").write_text(cameras.replace(cameras.splitlines()[5], full))
+    block = project_from_colmap(read_colmap(tmp_path))["cameras"][4]
+    assert block["model"] == "opencv" and block["distortion"] == {"k1": -0.045, "k2": 0.011, "p1": 0.0007,
+                                                                  "p2": -0.0004, "k3": 0.002}
+    assert block["principal_point"] == [1989.5, 1509.5]          # COLMAP's (0.5, 0.5) centre to photolib's (0, 0)
+    (tmp_path / "cameras.txt").write_text(cameras.replace(cameras.splitlines()[5], full[:-3] + "0.1"))
+    assert main(["import", "colmap", str(tmp_path), "--out", str(tmp_path / "p.json")]) == 2
+    assert "cameras.txt: line 6: camera 5 (FULL_OPENCV) has the rational terms" in capsys.readouterr().err
