@@ -26,9 +26,12 @@ whole / solve.  OpenBLAS runs on one thread, as in bundle_scaling.py.
     python benchmarks/command_stages.py                        # 4x60, 8x400, 50x5000
     python benchmarks/command_stages.py --cases 4x60,100x20000 --repeats 1
     python benchmarks/command_stages.py --profile 50x5000      # cProfile of the whole command
+    python benchmarks/command_stages.py --tree before=/tmp/old --tree after=.   # two trees, interleaved
 """
 import argparse
+import contextlib
 import cProfile
+import gc
 import json
 import os
 import pstats
@@ -44,9 +47,10 @@ SEED = 0
 RING_PHOTOS = 16          # fewer photos on the ring do not see its control twice: the traverse instead
 
 
-def environment():
+def environment(root=ROOT):
+    """The environment of the subprocesses: one BLAS thread, photolib from ``root``."""
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1", MPLBACKEND="Agg")
-    env["PYTHONPATH"] = ROOT + os.pathsep + env.get("PYTHONPATH", "")
+    env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
     return env
 
 
@@ -74,27 +78,38 @@ def write_project(n_photos, n_points, folder, seed=SEED):
 
 
 def staged_run(path, folder):
-    """Seconds per stage of the adjust command run in-process on ``path`` (see the module docstring)."""
-    from photolib.commands.adjust import needs_approximations
+    """Seconds per stage of the adjust command run in-process on ``path`` (see the module docstring).
+
+    The outputs go through the command's own collect_outputs and write_planned (photolib.commands.adjust),
+    with the result the command writes (bundle_result_sections where the tree has it).
+    """
+    from photolib.commands import adjust as command
     from photolib.project.convert import bundle_datum, to_bundle
-    from photolib.project.files import format_json, load_json
+    from photolib.project import files
+    from photolib.project.files import load_json
     from photolib.project.outputs import plan_outputs, write_planned
     from photolib.project.validate import validate_project
-    from photolib.report.bundle import bundle_report, bundle_result_dict
+    from photolib.report import bundle as report_bundle
 
+    result_of = getattr(report_bundle, "bundle_result_sections", report_bundle.bundle_result_dict)
     times = {}
     clock = time.perf_counter
-    t = clock()
-    data = load_json(path)
-    times["read"] = clock() - t
-    t = clock()
-    project = validate_project(data, source=path)
-    times["validate"] = clock() - t
+    paused = getattr(files, "collection_paused", contextlib.nullcontext)     # as read_project and run_file
+    with paused():
+        t = clock()
+        data = load_json(path)
+        times["read"] = clock() - t
+        t = clock()
+        project = validate_project(data, source=path)
+        times["validate"] = clock() - t
+    del data
+    if paused is not contextlib.nullcontext:
+        gc.freeze()
     t = clock()
     bundle = to_bundle(project)
     times["setup"] = clock() - t
     t = clock()
-    if needs_approximations(project):
+    if any(p.exterior is None for p in project.photos) or any(q.approximate is None for q in project.points):
         bundle.initial_values()
     times["approximations"] = clock() - t
     options = project.options
@@ -107,9 +122,10 @@ def staged_run(path, folder):
     times["statistics"] = clock() - t
     t = clock()
     plan = plan_outputs({"--report": os.path.join(folder, "staged.md"), "--out": os.path.join(folder, "staged.json")})
-    contents = {"--report": bundle_report(project, result).to_markdown(),
-                "--out": format_json(bundle_result_dict(project, result))}
-    write_planned(plan, contents, {})
+    with paused():
+        contents, figures = command.collect_outputs(plan, report_bundle.bundle_report(project, result),
+                                                    lambda: result_of(project, result), lambda: {})
+    write_planned(plan, contents, figures)
     times["write"] = clock() - t
     return times
 
@@ -119,7 +135,7 @@ def whole_command(path, folder, env):
     command = [sys.executable, "-m", "photolib", "adjust", path, "--out", os.path.join(folder, "whole.json"),
                "--report", os.path.join(folder, "whole.md"), "--quiet"]
     start = time.perf_counter()
-    process = subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    process = subprocess.Popen(command, env=env, cwd=folder, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     _, status, usage = os.wait4(process.pid, 0)
     wall = time.perf_counter() - start
     process.returncode = os.waitstatus_to_exitcode(status)
@@ -136,7 +152,7 @@ def import_time(env, repeats):
         runs = []
         for _ in range(repeats):
             start = time.perf_counter()
-            subprocess.run(command, env=env, stdout=subprocess.DEVNULL, check=True)
+            subprocess.run(command, env=env, cwd=tempfile.gettempdir(), stdout=subprocess.DEVNULL, check=True)
             runs.append(time.perf_counter() - start)
         return min(runs)
     return best([sys.executable, "-m", "photolib", "adjust", "--help"]) - best([sys.executable, "-c", "pass"])
@@ -148,37 +164,39 @@ def stage_case(path, folder):
     return 0
 
 
-def run_cases(cases, repeats, env):
-    rows = {}
+def run_cases(cases, repeats, trees):
+    """{(tree, case): measurements}, {tree: import seconds}; the runs interleaved over trees and cases."""
+    rows, imported = {}, {}
     with tempfile.TemporaryDirectory(prefix="photolib-stages-") as folder:
-        paths = {}
-        for case in cases:
-            paths[case] = write_project(*case, folder)
-            rows[case] = {"image_points": paths[case][1], "runs": [], "whole": [], "peak": []}
-        imported = import_time(env, max(3, repeats))
+        paths = {case: write_project(*case, folder) for case in cases}
+        for tree, root in trees.items():
+            imported[tree] = import_time(environment(root), max(3, repeats))
+            for case in cases:
+                rows[tree, case] = {"image_points": paths[case][1], "runs": [], "whole": [], "peak": []}
         for _ in range(repeats):
             for case in cases:
-                path = paths[case][0]
-                staged = subprocess.run([sys.executable, os.path.abspath(__file__), "--stage", path, folder],
-                                        env=env, capture_output=True, text=True)
-                if staged.returncode:
-                    raise RuntimeError(f"staged run of {path} failed:\n{staged.stderr}")
-                rows[case]["runs"].append(json.loads(staged.stdout.strip().splitlines()[-1]))
-                wall, peak = whole_command(path, folder, env)
-                rows[case]["whole"].append(wall)
-                rows[case]["peak"].append(peak)
-                print(f"  {case[0]} x {case[1]}: whole {wall:.2f} s, solve {rows[case]['runs'][-1]['solve']:.2f} s",
-                      file=sys.stderr)
+                for tree, root in trees.items():
+                    env, path, row = environment(root), paths[case][0], rows[tree, case]
+                    staged = subprocess.run([sys.executable, os.path.abspath(__file__), "--stage", path, folder],
+                                            env=env, cwd=folder, capture_output=True, text=True)
+                    if staged.returncode:
+                        raise RuntimeError(f"staged run of {path} ({tree}) failed:\n{staged.stderr}")
+                    row["runs"].append(json.loads(staged.stdout.strip().splitlines()[-1]))
+                    wall, peak = whole_command(path, folder, env)
+                    row["whole"].append(wall)
+                    row["peak"].append(peak)
+                    print(f"  {tree} {case[0]} x {case[1]}: whole {wall:.2f} s, solve {row['runs'][-1]['solve']:.2f} s",
+                          file=sys.stderr)
     return rows, imported
 
 
 def format_table(rows, imported):
-    header = ["photos x points", "image pts", "import"] + list(STAGES) + ["whole", "whole/solve", "peak MB"]
+    header = ["tree", "photos x points", "image pts", "import"] + list(STAGES) + ["whole", "whole/solve", "peak MB"]
     lines = [header]
-    for (n_photos, n_points), row in rows.items():
+    for (tree, (n_photos, n_points)), row in sorted(rows.items(), key=lambda item: (item[0][1], item[0][0])):
         best = {s: min(r[s] for r in row["runs"]) for s in STAGES}
         whole = min(row["whole"])
-        lines.append([f"{n_photos} x {n_points}", str(row["image_points"]), f"{imported:.3f}"]
+        lines.append([tree, f"{n_photos} x {n_points}", str(row["image_points"]), f"{imported[tree]:.3f}"]
                      + [f"{best[s]:.3f}" for s in STAGES]
                      + [f"{whole:.3f}", f"{whole / best['solve']:.2f}", f"{max(row['peak']):.0f}"])
     widths = [max(len(line[k]) for line in lines) for k in range(len(header))]
@@ -212,6 +230,9 @@ def main(argv=None):
     parser.add_argument("--cases", default=None, help="comma-separated PHOTOSxPOINTS, e.g. 4x60,50x5000")
     parser.add_argument("--repeats", type=int, default=3, help="runs per network (interleaved), default 3")
     parser.add_argument("--profile", metavar="PHOTOSxPOINTS", help="print a cProfile of the command instead")
+    parser.add_argument("--tree", action="append", metavar="NAME=PATH",
+                        help="a photolib source tree to time (repeat to compare trees side by side, interleaved); "
+                             "default: this checkout")
     parser.add_argument("--stage", nargs=2, help=argparse.SUPPRESS)      # one staged run: PROJECT FOLDER
     args = parser.parse_args(argv)
     if args.stage:
@@ -222,11 +243,13 @@ def main(argv=None):
         profile(parse_cases(args.profile)[0], env)
         return 0
     cases = CASES if args.cases is None else parse_cases(args.cases)
-    rows, imported = run_cases(cases, max(1, args.repeats), env)
+    trees = dict(t.split("=", 1) for t in args.tree) if args.tree else {"photolib": ROOT}
+    rows, imported = run_cases(cases, max(1, args.repeats), trees)
     print(format_table(rows, imported))
     return 0
 
 
 if __name__ == "__main__":
-    sys.path.insert(0, ROOT)
+    if "--stage" not in sys.argv:          # a staged run imports photolib from its tree (PYTHONPATH)
+        sys.path.insert(0, ROOT)
     sys.exit(main())

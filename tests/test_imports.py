@@ -86,10 +86,10 @@ def test_sympy_is_available_for_the_derivation(run_python):
 
 
 ADJUST_WITHOUT_FIGURES = """
-import json, sys
+import gc, json, sys
 from photolib import cli
 code = cli.main(["adjust", sys.argv[1], "--out", sys.argv[2], "--quiet"])
-print(json.dumps({"code": code, "loaded": sorted(m for m in sys.modules
+print(json.dumps({"code": code, "frozen": gc.get_freeze_count(), "enabled": gc.isenabled(), "loaded": sorted(m for m in sys.modules
                                                  if m.split(".")[0] in ("matplotlib", "sympy", "scipy")
                                                  or m.startswith("photolib.commands.") and m != "photolib.commands.adjust")}))
 """
@@ -101,5 +101,5 @@ def test_adjust_without_figures_imports_neither_matplotlib_nor_sympy(run_python,
     out = run_python("-c", ADJUST_WITHOUT_FIGURES, "examples/surface.json", str(tmp_path / "result.json"))
     assert out.returncode == 0, out.stderr
     checks = json.loads(out.stdout.strip().splitlines()[-1])
-    assert checks == {"code": 0, "loaded": []}
+    assert checks == {"code": 0, "frozen": 0, "enabled": True, "loaded": []}     # gc as it was
     assert json.loads((tmp_path / "result.json").read_text())["format"] == "photolib-result"

@@ -9,6 +9,7 @@ report.  A failure of the computation is a clean message naming what
 failed, exit code 1.
 """
 import argparse
+import gc
 import inspect
 import sys
 import time
@@ -19,7 +20,7 @@ import numpy as np
 from ..cli import BROKEN_PIPE, say, silence_stdout
 from ..project.checks import ProjectError
 from ..project.adjustment import adjust_project, needs_approximations
-from ..project.files import format_json_chunks, read_project
+from ..project.files import collection_paused, format_json_chunks, read_project
 from ..project.outputs import STDOUT, OutputError, plan_outputs, write_planned
 from ..report.bundle import stalled
 from ..report.review import project_report, project_result
@@ -226,6 +227,15 @@ def run_file(args, source, reader, what, describe, solve, outputs_of):
     data, code = read_input(reader, source, args.traceback)
     if data is None:
         return code
+    gc.freeze()                       # the file's objects live to the end: later collections need not visit them
+    try:
+        return _solve_and_write(args, source, data, what, describe, solve, outputs_of, outputs)
+    finally:
+        gc.unfreeze()
+
+
+def _solve_and_write(args, source, data, what, describe, solve, outputs_of, outputs):
+    """The part of :func:`run_file` after the file is read: solve, report, write; the exit code."""
     note(args.quiet, describe(data))
     stage = Stage(verbose=getattr(args, "verbose", False) and not args.quiet)
     try:
@@ -234,8 +244,9 @@ def run_file(args, source, reader, what, describe, solve, outputs_of):
         return fail(source, what, exc, args.traceback, stage.text)
     note(args.quiet, done)
     try:
-        report, result_dict, figures = outputs_of(data, result)
-        contents, figures = collect_outputs(outputs, report, result_dict, figures)
+        with collection_paused():     # a line per point and per photo coordinate: millions of objects
+            report, result_dict, figures = outputs_of(data, result)
+            contents, figures = collect_outputs(outputs, report, result_dict, figures)
     except Exception as exc:
         return fail(source, "the report", exc, args.traceback, "writing the report and figures")
     return finish(source, outputs, report, contents, figures, args)

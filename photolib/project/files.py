@@ -19,6 +19,8 @@ The formats' vocabulary and the validated content live in
 photolib.project.format, the validation in photolib.project.validate, the
 conversions to and from the systems in photolib.project.convert.
 """
+from contextlib import contextmanager
+import gc
 import json
 import os
 from pathlib import Path
@@ -33,7 +35,7 @@ from .outputs import plan_outputs, write_planned
 from .validate import validate_model, validate_project
 
 __all__ = ["read_project", "read_model", "read_any", "write_json_atomic", "write_text_atomic",
-    "write_outputs", "format_json", "format_json_chunks", "load_json"]
+    "write_outputs", "format_json", "format_json_chunks", "load_json", "collection_paused"]
 
 #: the largest input file read, in MB (megabytes of 10^6 bytes); the environment variable
 #: PHOTOLIB_MAX_INPUT_MB sets another limit
@@ -175,22 +177,42 @@ def _no_duplicate_keys(pairs):
     return out
 
 
+@contextmanager
+def collection_paused():
+    """Python's cyclic garbage collection paused (and restored) while a large file becomes objects.
+
+    Reading makes millions of lists and dicts that all stay alive; every collection the
+    allocations trigger would traverse all of them again (validating 200,000 photo
+    coordinates took three times as long).  Reference counting still frees as usual.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
 def read_project(path):
     """Read and validate a ``photolib-project`` file -> :class:`Project`."""
-    return validate_project(load_json(path), source=str(path))
+    with collection_paused():
+        return validate_project(load_json(path), source=str(path))
 
 
 def read_model(path):
     """Read and validate a ``photolib-model`` file -> :class:`ModelProject`."""
-    return validate_model(load_json(path), source=str(path))
+    with collection_paused():
+        return validate_model(load_json(path), source=str(path))
 
 
 def read_any(path):
     """A :class:`Project` or :class:`ModelProject`, by the file's ``format`` field."""
-    data = load_json(path)
-    if isinstance(data, dict) and data.get("format") == MODEL_FORMAT:
-        return validate_model(data, source=str(path))
-    return validate_project(data, source=str(path))
+    with collection_paused():
+        data = load_json(path)
+        if isinstance(data, dict) and data.get("format") == MODEL_FORMAT:
+            return validate_model(data, source=str(path))
+        return validate_project(data, source=str(path))
 
 
 def write_text_atomic(path, text):

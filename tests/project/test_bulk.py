@@ -1,11 +1,12 @@
 """The common, valid photo coordinates checked as columns (photolib.project.bulk) and the nesting depth
 read from the text: the same answers as the field-by-field checks, which still name every problem."""
+import gc
 import json
 from pathlib import Path
 
 import pytest
 
-from photolib.project import bulk
+from photolib.project import bulk, files
 from photolib.project.checks import ProjectError
 from photolib.project.files import MAX_NESTING, _nesting_depth, _text_depth
 from photolib.project.validate import validate_project
@@ -88,3 +89,24 @@ def test_a_repeated_point_id_goes_to_the_field_by_field_checks():
     assert bulk.points(data["points"], 1.0) is None
     with pytest.raises(ProjectError, match="duplicate id"):
         validate_project(data)
+
+
+def test_reading_pauses_garbage_collection_and_restores_it(monkeypatch):
+    states = []
+    original = validate_project
+
+    def watching(*args, **kwargs):
+        states.append(gc.isenabled())
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(files, "validate_project", watching)
+    assert gc.isenabled()
+    project = files.read_project(EXAMPLES / "surface.json")
+    assert states == [False] and gc.isenabled() and project.photo_coordinates
+    gc.disable()
+    try:
+        with files.collection_paused():
+            pass
+        assert not gc.isenabled()                    # a caller's own choice is kept
+    finally:
+        gc.enable()
