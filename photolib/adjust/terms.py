@@ -424,10 +424,33 @@ def linearize(parameters, layout, residuals):
                 raise SingularSystemError(f"{term.kind or term.name} {term.labels[np.flatnonzero(singular)[0]]!r}: "
                                           "the condition does not depend on its observation here "
                                           "(dF/dl = 0, e.g. an angle of 0 or pi)")
-            lin.A, lin.Q, lin.W = A, Q, np.linalg.inv(AQA)
+            lin.A, lin.Q, lin.W = A, Q, _inverse(AQA)
             lin.w = F - matvec(A, v) if v is not None else F
         out.append(lin)
     return Linearization(parameters, layout, out, residuals)
+
+
+def _inverse(M):
+    """Inverses of a stack of r x r matrices; 1 x 1 and 2 x 2 (photo coordinates) in closed form."""
+    r = M.shape[-1]
+    if r == 1:
+        return 1.0 / M
+    if r == 2:
+        out = np.empty_like(M)
+        out[:, 0, 0], out[:, 1, 1] = M[:, 1, 1], M[:, 0, 0]
+        out[:, 0, 1], out[:, 1, 0] = -M[:, 0, 1], -M[:, 1, 0]
+        return out / _determinant(M)[:, None, None]
+    return np.linalg.inv(M)
+
+
+def _determinant(M):
+    """Determinants of a stack of r x r matrices; 1 x 1 and 2 x 2 in closed form."""
+    r = M.shape[-1]
+    if r == 1:
+        return M[:, 0, 0]
+    if r == 2:
+        return M[:, 0, 0] * M[:, 1, 1] - M[:, 0, 1] * M[:, 1, 0]
+    return np.linalg.det(M)
 
 
 def _insensitive(AQA):
@@ -437,7 +460,7 @@ def _insensitive(AQA):
     positive = np.all(d > 0, axis=1)
     scale = 1.0 / np.sqrt(np.where(d > 0, d, 1.0))
     correlation = AQA * scale[:, :, None] * scale[:, None, :]
-    return ~positive | (np.abs(np.linalg.det(correlation)) <= 1e-12)
+    return ~positive | (np.abs(_determinant(correlation)) <= 1e-12)
 
 
 def residual_update(lin, solution):
