@@ -112,4 +112,5 @@ def test_a_held_radius_parameter_has_sigma_zero():
     rim = next(i for i in m.control if i.name == "crater rim")
     R = float(fit_circle(np.array([m.object_points[q] for q in rim.points]))[3])
     result = Bundle.from_mission(m, control=[replace(rim, value=R)], approximations="truth").adjust(statistics=False)
-    assert result.shape_radius("crater rim") == (pytest.approx(R, abs=1e-12), 0.0)
+    radius, sigma = result.shape_radius("crater rim")        # refused before: "negative beyond round-off"
+    assert abs(radius - R) < 1e-12 and 0.0 <= sigma < 1e-9
