@@ -337,6 +337,25 @@ def _degenerate_circle_plane(a, rng, n):     # points 1, 2 and the centre nearly
     a["point_2"] = nearly_coincident(rng, centre + t * (a["point_1"] - centre))
 
 
+def _degenerate_cylinder(a, rng, n):         # a thin cylinder, the point nearly on its axis
+    a["cylinder"][:, 6] = TINY
+    a["point_j"] = nearly_coincident(rng, a["cylinder"][:, :3] + rng.uniform(-2, 2, (n, 1)) * a["cylinder"][:, 3:6])
+
+
+def _degenerate_cylinder_axis(a, rng, n):    # a nearly zero direction
+    a["cylinder"][:, 3:6] = TINY * unit_vectors(rng, n)
+
+
+def _degenerate_small_cylinder(a, rng, n):   # radius 1e-3
+    a["cylinder"][:, 6] = TINY
+    a["radius"] = TINY * rng.uniform(0.5, 1.5, n)
+
+
+def _degenerate_cylinder_similarity(a, rng, n):   # Phi 1e-3 from pi/2 and a nearly zero direction
+    _degenerate_similarity(a, rng, n)
+    a["cylinder"][:, 3:6] = TINY * unit_vectors(rng, n)
+
+
 def _degenerate_orientation(index, value, also=None):
     """Angle number `index` of the orientation block 1e-3 from `value`; optionally more."""
     def modify(a, rng, n):
@@ -455,6 +474,10 @@ DEGENERATE = {
     "circle_plane": _degenerate_circle_plane,
     "sphere_radius": _degenerate_small_sphere,
     "circle_radius": _degenerate_small_circle,
+    "cylinder": _degenerate_cylinder,
+    "cylinder_axis": _degenerate_cylinder_axis,
+    "cylinder_radius": _degenerate_small_cylinder,
+    "cylinder_similarity": _degenerate_cylinder_similarity,
     "point_coordinates": _nearly_observed("object_point", "control_coordinates"),
     "observed_exterior": _nearly_observed("exterior_orientation", "exterior_observed"),
     "point_similarity": _degenerate_similarity,

@@ -106,7 +106,76 @@ SPECS = {'sphere': {'eq': '50,52',
                    'count': '1 per circle of known radius',
                    'generated': 'photolib.generated.shapes.circle_radius',
                    'note': '',
-                   'printed': ''}}
+                   'printed': ''},
+ 'cylinder': {'eq': '50',
+              'name': 'cylinder',
+              'kind': 'shape',
+              'title': 'point j on the cylinder (axis point a, direction d, radius r)',
+              'rows': 1,
+              'rank_per_instance': 1,
+              'blocks': [('point_j', 'object_point', 3), ('cylinder', 'shape', 7)],
+              'shared': 0,
+              'repeat': True,
+              'min_points': 6,
+              'count': 'n equations with 7 shape parameters and 2 internal conditions: n - 5 net '
+                       'conditions, n >= 6',
+              'generated': 'photolib.generated.shapes.cylinder',
+              'note': 'Not in the paper: a shape of extraterrestrial hardware (a pipe, a mast), '
+                      "written like the sphere of Eq. (50): a condition per point with the shape's "
+                      'parameters as extra unknowns.',
+              'printed': ''},
+ 'cylinder_axis': {'eq': '50',
+                   'name': 'cylinder_axis',
+                   'kind': 'constraint',
+                   'title': "the cylinder's axis: a unit direction d, the axis point a nearest the "
+                            'origin',
+                   'rows': 2,
+                   'rank_per_instance': 2,
+                   'blocks': [('cylinder', 'shape', 7)],
+                   'shared': 0,
+                   'repeat': False,
+                   'min_points': 0,
+                   'count': '2 per cylinder',
+                   'generated': 'photolib.generated.shapes.cylinder_axis',
+                   'note': 'Not in the paper: a shape of extraterrestrial hardware (a pipe, a '
+                           'mast), written like the sphere of Eq. (50): a condition per point with '
+                           "the shape's parameters as extra unknowns.",
+                   'printed': ''},
+ 'cylinder_radius': {'eq': '50',
+                     'name': 'cylinder_radius',
+                     'kind': 'observed',
+                     'title': 'known radius r of the cylinder (a, d, r_c)',
+                     'rows': 1,
+                     'rank_per_instance': 1,
+                     'blocks': [('cylinder', 'shape', 7), ('radius', 'observation', 1)],
+                     'shared': 0,
+                     'repeat': False,
+                     'min_points': 0,
+                     'count': '1 per cylinder of known radius',
+                     'generated': 'photolib.generated.shapes.cylinder_radius',
+                     'note': 'Not in the paper: a shape of extraterrestrial hardware (a pipe, a '
+                             'mast), written like the sphere of Eq. (50): a condition per point '
+                             "with the shape's parameters as extra unknowns.",
+                     'printed': ''},
+ 'cylinder_similarity': {'eq': '1,50',
+                         'name': 'cylinder_similarity',
+                         'kind': 'sequential',
+                         'title': 'cylinder parameters (a, d, r_c) under the similarity of Eq. (1)',
+                         'rows': 7,
+                         'rank_per_instance': 7,
+                         'blocks': [('orientation', 'orientation', 7),
+                                    ('cylinder', 'shape', 7),
+                                    ('cylinder_observed', 'observation', 7),
+                                    ('reduction_point', 'constant', 3)],
+                         'shared': 0,
+                         'repeat': False,
+                         'min_points': 0,
+                         'count': '7 per cylinder',
+                         'generated': 'photolib.generated.shapes.cylinder_similarity',
+                         'note': 'Not in the paper: a shape of extraterrestrial hardware (a pipe, '
+                                 'a mast), written like the sphere of Eq. (50): a condition per '
+                                 "point with the shape's parameters as extra unknowns.",
+                         'printed': ''}}
 
 
 def sphere(point_j, sphere):
@@ -672,4 +741,499 @@ def circle_radius(circle, radius):
     J['circle'][..., 0, 3] = 1
     J['radius'] = np.zeros(shape + (1, 1))
     J['radius'][..., 0, 0] = -1
+    return F, J
+
+
+def cylinder(point_j, cylinder):
+    """Eq. (50): point j on the cylinder (axis point a, direction d, radius r).
+
+    |(X_j - a) x d|^2 - r^2 |d|^2 = 0 for every point: its distance from the axis through a
+    along d is r (both sides times |d|^2, polynomial). Five points in general position
+    determine a cylinder (finitely many); the sixth gives the first condition.
+
+    Blocks: point_j (object_point) = (X_j, Y_j, Z_j); cylinder (shape) = (X_a, Y_a, Z_a,
+    d_x, d_y, d_z, r_c).
+    Independent conditions: n equations with 7 shape parameters and 2 internal conditions: n
+    - 5 net conditions, n >= 6.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = -r_c**2*(d_x**2 + d_y**2 + d_z**2) + (-d_x*(-Y_a + Y_j) + d_y*(-X_a +
+        X_j))**2 + (d_x*(-Z_a + Z_j) - d_z*(-X_a + X_j))**2 + (-d_y*(-Z_a + Z_j) + d_z*(-Y_a
+        + Y_j))**2
+
+    Note: Not in the paper: a shape of extraterrestrial hardware (a pipe, a mast), written
+    like the sphere of Eq. (50): a condition per point with the shape's parameters as extra
+    unknowns.
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    point_j = np.asarray(point_j, dtype=float)
+    cylinder = np.asarray(cylinder, dtype=float)
+    X_j = point_j[..., 0]
+    Y_j = point_j[..., 1]
+    Z_j = point_j[..., 2]
+    X_a = cylinder[..., 0]
+    Y_a = cylinder[..., 1]
+    Z_a = cylinder[..., 2]
+    d_x = cylinder[..., 3]
+    d_y = cylinder[..., 4]
+    d_z = cylinder[..., 5]
+    r_c = cylinder[..., 6]
+    shape = np.broadcast_shapes(point_j.shape[:-1], cylinder.shape[:-1])
+    t0 = r_c**2
+    t1 = d_x**2 + d_y**2 + d_z**2
+    t2 = Y_a - Y_j
+    t3 = X_a - X_j
+    t4 = Z_a - Z_j
+    t5 = d_x*t4 - d_z*t3
+    t6 = -d_y*t4 + d_z*t2
+    t7 = -t2
+    t8 = d_x*t7 + d_y*t3
+    t9 = -t5
+    t10 = 2*d_y*t8 + 2*d_z*t9
+    t11 = -d_y*t4 - d_z*t7
+    t12 = d_x*t8 - d_z*t11
+    F = np.empty(shape + (1,))
+    F[..., 0] = -t0*t1 + t5**2 + t6**2 + (-d_x*t2 + d_y*t3)**2
+    J = {}
+    J['point_j'] = np.zeros(shape + (1, 3))
+    J['point_j'][..., 0, 0] = -t10
+    J['point_j'][..., 0, 1] = 2*t12
+    J['point_j'][..., 0, 2] = -2*d_x*t5 + 2*d_y*t6
+    J['cylinder'] = np.zeros(shape + (1, 7))
+    J['cylinder'][..., 0, 0] = t10
+    J['cylinder'][..., 0, 1] = -2*t12
+    J['cylinder'][..., 0, 2] = -2*d_x*t9 - 2*d_y*t11
+    J['cylinder'][..., 0, 3] = -2*d_x*t0 - 2*t2*t8 - 2*t4*t9
+    J['cylinder'][..., 0, 4] = -2*d_y*t0 - 2*t11*t4 + 2*t3*t8
+    J['cylinder'][..., 0, 5] = -2*d_z*t0 + 2*t2*t6 - 2*t3*t5
+    J['cylinder'][..., 0, 6] = -2*r_c*t1
+    return F, J
+
+
+def cylinder_axis(cylinder):
+    """Eq. (50): the cylinder's axis: a unit direction d, the axis point a nearest the origin.
+
+    |d|^2 - 1 = 0 and a.d = 0: an axis has four degrees of freedom, a and d six; these two
+    conditions on the shape parameters alone make them regular.
+
+    Blocks: cylinder (shape) = (X_a, Y_a, Z_a, d_x, d_y, d_z, r_c).
+    Independent conditions: 2 per cylinder.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = d_x**2 + d_y**2 + d_z**2 - 1
+        F[1] = X_a*d_x + Y_a*d_y + Z_a*d_z
+
+    Note: Not in the paper: a shape of extraterrestrial hardware (a pipe, a mast), written
+    like the sphere of Eq. (50): a condition per point with the shape's parameters as extra
+    unknowns.
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    cylinder = np.asarray(cylinder, dtype=float)
+    X_a = cylinder[..., 0]
+    Y_a = cylinder[..., 1]
+    Z_a = cylinder[..., 2]
+    d_x = cylinder[..., 3]
+    d_y = cylinder[..., 4]
+    d_z = cylinder[..., 5]
+    r_c = cylinder[..., 6]
+    shape = np.broadcast_shapes(cylinder.shape[:-1])
+    F = np.empty(shape + (2,))
+    F[..., 0] = d_x**2 + d_y**2 + d_z**2 - 1
+    F[..., 1] = X_a*d_x + Y_a*d_y + Z_a*d_z
+    J = {}
+    J['cylinder'] = np.zeros(shape + (2, 7))
+    J['cylinder'][..., 0, 3] = 2*d_x
+    J['cylinder'][..., 0, 4] = 2*d_y
+    J['cylinder'][..., 0, 5] = 2*d_z
+    J['cylinder'][..., 1, 0] = d_x
+    J['cylinder'][..., 1, 1] = d_y
+    J['cylinder'][..., 1, 2] = d_z
+    J['cylinder'][..., 1, 3] = X_a
+    J['cylinder'][..., 1, 4] = Y_a
+    J['cylinder'][..., 1, 5] = Z_a
+    return F, J
+
+
+def cylinder_radius(cylinder, radius):
+    """Eq. (50): known radius r of the cylinder (a, d, r_c).
+
+    The radius r_c is a shape parameter; a known (observed) radius r gives F = r_c - r = 0.
+
+    Blocks: cylinder (shape) = (X_a, Y_a, Z_a, d_x, d_y, d_z, r_c); radius (observation) =
+    (r).
+    Independent conditions: 1 per cylinder of known radius.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = -r + r_c
+
+    Note: Not in the paper: a shape of extraterrestrial hardware (a pipe, a mast), written
+    like the sphere of Eq. (50): a condition per point with the shape's parameters as extra
+    unknowns.
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    cylinder = np.asarray(cylinder, dtype=float)
+    radius = np.asarray(radius, dtype=float)
+    X_a = cylinder[..., 0]
+    Y_a = cylinder[..., 1]
+    Z_a = cylinder[..., 2]
+    d_x = cylinder[..., 3]
+    d_y = cylinder[..., 4]
+    d_z = cylinder[..., 5]
+    r_c = cylinder[..., 6]
+    r = radius
+    shape = np.broadcast_shapes(cylinder.shape[:-1], radius.shape)
+    F = np.empty(shape + (1,))
+    F[..., 0] = -r + r_c
+    J = {}
+    J['cylinder'] = np.zeros(shape + (1, 7))
+    J['cylinder'][..., 0, 6] = 1
+    J['radius'] = np.zeros(shape + (1, 1))
+    J['radius'][..., 0, 0] = -1
+    return F, J
+
+
+def cylinder_similarity(orientation, cylinder, cylinder_observed, reduction_point):
+    """Eq. (1,50): cylinder parameters (a, d, r_c) under the similarity of Eq. (1).
+
+    The axis point moves like a point and is taken back to the axis point nearest the
+    origin, a' - (a'.d') d' / |d'|^2; the direction turns, d' = R d; the radius r' = s r. At
+    the identity J['orientation'] is the 7 x 7 block of a cylinder in the datum matrix G,
+    tangent to its internal conditions.
+
+    Blocks: orientation (orientation) = (s, Omega, Phi, Kappa, C_x, C_y, C_z); cylinder
+    (shape) = (X_a, Y_a, Z_a, d_x, d_y, d_z, r_c); cylinder_observed (observation) = (X_ao,
+    Y_ao, Z_ao, d_xo, d_yo, d_zo, r_co); reduction_point (constant) = (X_r, Y_r, Z_r).
+    Independent conditions: 7 per cylinder.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = C_x - X_ao + X_r + s*(X_a - X_r)*cos(Kappa)*cos(Phi) + s*(Y_a -
+        Y_r)*(sin(Kappa)*cos(Omega) + sin(Omega)*sin(Phi)*cos(Kappa)) + s*(Z_a -
+        Z_r)*(sin(Kappa)*sin(Omega) - sin(Phi)*cos(Kappa)*cos(Omega)) - ((d_x*sin(Phi) -
+        d_y*sin(Omega)*cos(Phi) + d_z*cos(Omega)*cos(Phi))*(C_z + Z_r + s*(X_a -
+        X_r)*sin(Phi) - s*(Y_a - Y_r)*sin(Omega)*cos(Phi) + s*(Z_a -
+        Z_r)*cos(Omega)*cos(Phi)) + (-d_x*sin(Kappa)*cos(Phi) +
+        d_y*(-sin(Kappa)*sin(Omega)*sin(Phi) + cos(Kappa)*cos(Omega)) +
+        d_z*(sin(Kappa)*sin(Phi)*cos(Omega) + sin(Omega)*cos(Kappa)))*(C_y + Y_r - s*(X_a -
+        X_r)*sin(Kappa)*cos(Phi) + s*(Y_a - Y_r)*(-sin(Kappa)*sin(Omega)*sin(Phi) +
+        cos(Kappa)*cos(Omega)) + s*(Z_a - Z_r)*(sin(Kappa)*sin(Phi)*cos(Omega) +
+        sin(Omega)*cos(Kappa))) + (d_x*cos(Kappa)*cos(Phi) + d_y*(sin(Kappa)*cos(Omega) +
+        sin(Omega)*sin(Phi)*cos(Kappa)) + d_z*(sin(Kappa)*sin(Omega) -
+        sin(Phi)*cos(Kappa)*cos(Omega)))*(C_x + X_r + s*(X_a - X_r)*cos(Kappa)*cos(Phi) +
+        s*(Y_a - Y_r)*(sin(Kappa)*cos(Omega) + sin(Omega)*sin(Phi)*cos(Kappa)) + s*(Z_a -
+        Z_r)*(sin(Kappa)*sin(Omega) -
+        sin(Phi)*cos(Kappa)*cos(Omega))))*(d_x*cos(Kappa)*cos(Phi) +
+        d_y*(sin(Kappa)*cos(Omega) + sin(Omega)*sin(Phi)*cos(Kappa)) +
+        d_z*(sin(Kappa)*sin(Omega) - sin(Phi)*cos(Kappa)*cos(Omega)))/((d_x*sin(Phi) -
+        d_y*sin(Omega)*cos(Phi) + d_z*cos(Omega)*cos(Phi))**2 + (-d_x*sin(Kappa)*cos(Phi) +
+        d_y*(-sin(Kappa)*sin(Omega)*sin(Phi) + cos(Kappa)*cos(Omega)) +
+        d_z*(sin(Kappa)*sin(Phi)*cos(Omega) + sin(Omega)*cos(Kappa)))**2 +
+        (d_x*cos(Kappa)*cos(Phi) + d_y*(sin(Kappa)*cos(Omega) +
+        sin(Omega)*sin(Phi)*cos(Kappa)) + d_z*(sin(Kappa)*sin(Omega) -
+        sin(Phi)*cos(Kappa)*cos(Omega)))**2)
+        F[1] = C_y - Y_ao + Y_r - s*(X_a - X_r)*sin(Kappa)*cos(Phi) + s*(Y_a -
+        Y_r)*(-sin(Kappa)*sin(Omega)*sin(Phi) + cos(Kappa)*cos(Omega)) + s*(Z_a -
+        Z_r)*(sin(Kappa)*sin(Phi)*cos(Omega) + sin(Omega)*cos(Kappa)) - ((d_x*sin(Phi) -
+        d_y*sin(Omega)*cos(Phi) + d_z*cos(Omega)*cos(Phi))*(C_z + Z_r + s*(X_a -
+        X_r)*sin(Phi) - s*(Y_a - Y_r)*sin(Omega)*cos(Phi) + s*(Z_a -
+        Z_r)*cos(Omega)*cos(Phi)) + (-d_x*sin(Kappa)*cos(Phi) +
+        d_y*(-sin(Kappa)*sin(Omega)*sin(Phi) + cos(Kappa)*cos(Omega)) +
+        d_z*(sin(Kappa)*sin(Phi)*cos(Omega) + sin(Omega)*cos(Kappa)))*(C_y + Y_r - s*(X_a -
+        X_r)*sin(Kappa)*cos(Phi) + s*(Y_a - Y_r)*(-sin(Kappa)*sin(Omega)*sin(Phi) +
+        cos(Kappa)*cos(Omega)) + s*(Z_a - Z_r)*(sin(Kappa)*sin(Phi)*cos(Omega) +
+        sin(Omega)*cos(Kappa))) + (d_x*cos(Kappa)*cos(Phi) + d_y*(sin(Kappa)*cos(Omega) +
+        sin(Omega)*sin(Phi)*cos(Kappa)) + d_z*(sin(Kappa)*sin(Omega) -
+        sin(Phi)*cos(Kappa)*cos(Omega)))*(C_x + X_r + s*(X_a - X_r)*cos(Kappa)*cos(Phi) +
+        s*(Y_a - Y_r)*(sin(Kappa)*cos(Omega) + sin(Omega)*sin(Phi)*cos(Kappa)) + s*(Z_a -
+        Z_r)*(sin(Kappa)*sin(Omega) -
+        sin(Phi)*cos(Kappa)*cos(Omega))))*(-d_x*sin(Kappa)*cos(Phi) +
+        d_y*(-sin(Kappa)*sin(Omega)*sin(Phi) + cos(Kappa)*cos(Omega)) +
+        d_z*(sin(Kappa)*sin(Phi)*cos(Omega) + sin(Omega)*cos(Kappa)))/((d_x*sin(Phi) -
+        d_y*sin(Omega)*cos(Phi) + d_z*cos(Omega)*cos(Phi))**2 + (-d_x*sin(Kappa)*cos(Phi) +
+        d_y*(-sin(Kappa)*sin(Omega)*sin(Phi) + cos(Kappa)*cos(Omega)) +
+        d_z*(sin(Kappa)*sin(Phi)*cos(Omega) + sin(Omega)*cos(Kappa)))**2 +
+        (d_x*cos(Kappa)*cos(Phi) + d_y*(sin(Kappa)*cos(Omega) +
+        sin(Omega)*sin(Phi)*cos(Kappa)) + d_z*(sin(Kappa)*sin(Omega) -
+        sin(Phi)*cos(Kappa)*cos(Omega)))**2)
+        F[2] = C_z - Z_ao + Z_r + s*(X_a - X_r)*sin(Phi) - s*(Y_a - Y_r)*sin(Omega)*cos(Phi)
+        + s*(Z_a - Z_r)*cos(Omega)*cos(Phi) - (d_x*sin(Phi) - d_y*sin(Omega)*cos(Phi) +
+        d_z*cos(Omega)*cos(Phi))*((d_x*sin(Phi) - d_y*sin(Omega)*cos(Phi) +
+        d_z*cos(Omega)*cos(Phi))*(C_z + Z_r + s*(X_a - X_r)*sin(Phi) - s*(Y_a -
+        Y_r)*sin(Omega)*cos(Phi) + s*(Z_a - Z_r)*cos(Omega)*cos(Phi)) +
+        (-d_x*sin(Kappa)*cos(Phi) + d_y*(-sin(Kappa)*sin(Omega)*sin(Phi) +
+        cos(Kappa)*cos(Omega)) + d_z*(sin(Kappa)*sin(Phi)*cos(Omega) +
+        sin(Omega)*cos(Kappa)))*(C_y + Y_r - s*(X_a - X_r)*sin(Kappa)*cos(Phi) + s*(Y_a -
+        Y_r)*(-sin(Kappa)*sin(Omega)*sin(Phi) + cos(Kappa)*cos(Omega)) + s*(Z_a -
+        Z_r)*(sin(Kappa)*sin(Phi)*cos(Omega) + sin(Omega)*cos(Kappa))) +
+        (d_x*cos(Kappa)*cos(Phi) + d_y*(sin(Kappa)*cos(Omega) +
+        sin(Omega)*sin(Phi)*cos(Kappa)) + d_z*(sin(Kappa)*sin(Omega) -
+        sin(Phi)*cos(Kappa)*cos(Omega)))*(C_x + X_r + s*(X_a - X_r)*cos(Kappa)*cos(Phi) +
+        s*(Y_a - Y_r)*(sin(Kappa)*cos(Omega) + sin(Omega)*sin(Phi)*cos(Kappa)) + s*(Z_a -
+        Z_r)*(sin(Kappa)*sin(Omega) - sin(Phi)*cos(Kappa)*cos(Omega))))/((d_x*sin(Phi) -
+        d_y*sin(Omega)*cos(Phi) + d_z*cos(Omega)*cos(Phi))**2 + (-d_x*sin(Kappa)*cos(Phi) +
+        d_y*(-sin(Kappa)*sin(Omega)*sin(Phi) + cos(Kappa)*cos(Omega)) +
+        d_z*(sin(Kappa)*sin(Phi)*cos(Omega) + sin(Omega)*cos(Kappa)))**2 +
+        (d_x*cos(Kappa)*cos(Phi) + d_y*(sin(Kappa)*cos(Omega) +
+        sin(Omega)*sin(Phi)*cos(Kappa)) + d_z*(sin(Kappa)*sin(Omega) -
+        sin(Phi)*cos(Kappa)*cos(Omega)))**2)
+        F[3] = d_x*cos(Kappa)*cos(Phi) - d_xo + d_y*(sin(Kappa)*cos(Omega) +
+        sin(Omega)*sin(Phi)*cos(Kappa)) + d_z*(sin(Kappa)*sin(Omega) -
+        sin(Phi)*cos(Kappa)*cos(Omega))
+        F[4] = -d_x*sin(Kappa)*cos(Phi) + d_y*(-sin(Kappa)*sin(Omega)*sin(Phi) +
+        cos(Kappa)*cos(Omega)) - d_yo + d_z*(sin(Kappa)*sin(Phi)*cos(Omega) +
+        sin(Omega)*cos(Kappa))
+        F[5] = d_x*sin(Phi) - d_y*sin(Omega)*cos(Phi) + d_z*cos(Omega)*cos(Phi) - d_zo
+        F[6] = r_c*s - r_co
+
+    Note: Not in the paper: a shape of extraterrestrial hardware (a pipe, a mast), written
+    like the sphere of Eq. (50): a condition per point with the shape's parameters as extra
+    unknowns.
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    orientation = np.asarray(orientation, dtype=float)
+    cylinder = np.asarray(cylinder, dtype=float)
+    cylinder_observed = np.asarray(cylinder_observed, dtype=float)
+    reduction_point = np.asarray(reduction_point, dtype=float)
+    s = orientation[..., 0]
+    Omega = orientation[..., 1]
+    Phi = orientation[..., 2]
+    Kappa = orientation[..., 3]
+    C_x = orientation[..., 4]
+    C_y = orientation[..., 5]
+    C_z = orientation[..., 6]
+    X_a = cylinder[..., 0]
+    Y_a = cylinder[..., 1]
+    Z_a = cylinder[..., 2]
+    d_x = cylinder[..., 3]
+    d_y = cylinder[..., 4]
+    d_z = cylinder[..., 5]
+    r_c = cylinder[..., 6]
+    X_ao = cylinder_observed[..., 0]
+    Y_ao = cylinder_observed[..., 1]
+    Z_ao = cylinder_observed[..., 2]
+    d_xo = cylinder_observed[..., 3]
+    d_yo = cylinder_observed[..., 4]
+    d_zo = cylinder_observed[..., 5]
+    r_co = cylinder_observed[..., 6]
+    X_r = reduction_point[..., 0]
+    Y_r = reduction_point[..., 1]
+    Z_r = reduction_point[..., 2]
+    shape = np.broadcast_shapes(orientation.shape[:-1], cylinder.shape[:-1], cylinder_observed.shape[:-1], reduction_point.shape[:-1])
+    t0 = np.cos(Kappa)
+    t1 = np.cos(Phi)
+    t2 = d_x*t1
+    t3 = np.sin(Kappa)
+    t4 = np.cos(Omega)
+    t5 = t3*t4
+    t6 = np.sin(Phi)
+    t7 = np.sin(Omega)
+    t8 = t0*t7
+    t9 = t5 + t6*t8
+    t10 = t3*t7
+    t11 = t0*t4
+    t12 = t11*t6
+    t13 = t10 - t12
+    t14 = d_z*t13
+    t15 = d_y*t9 + t0*t2 + t14
+    t16 = t2*t3
+    t17 = t10*t6 - t11
+    t18 = t5*t6 + t8
+    t19 = d_z*t18
+    t20 = d_y*t17 + t16 - t19
+    t21 = t1*t4
+    t22 = t1*t7
+    t23 = d_x*t6 - d_y*t22 + d_z*t21
+    t24 = t23**2
+    t25 = t15**2
+    t26 = t24 + t25
+    t27 = (t20**2 + t26)**(-1.0)
+    t28 = X_a - X_r
+    t29 = t1*t28
+    t30 = t29*t3
+    t31 = s*t30
+    t32 = Z_a - Z_r
+    t33 = t18*t32
+    t34 = -Y_r
+    t35 = Y_a + t34
+    t36 = t17*t35
+    t37 = s*t36
+    t38 = C_y + Y_r + s*t33 - t31 - t37
+    t39 = t28*t6
+    t40 = s*t39
+    t41 = t21*t32
+    t42 = t22*t35
+    t43 = C_z + Z_r + s*t41 - s*t42 + t40
+    t44 = t35*t9
+    t45 = t13*t32
+    t46 = t0*t29
+    t47 = s*t44 + s*t45 + s*t46
+    t48 = C_x + X_r + t47
+    t49 = t15*t48 + t23*t43
+    t50 = t27*(-t20*t38 + t49)
+    t51 = -t20
+    t52 = t51**2
+    t53 = t26 + t52
+    t54 = t53**(-1.0)
+    t55 = t38*t51 + t49
+    t56 = t54*t55
+    t57 = t51*t56
+    t58 = -s*t18*t32 + t31 + t37 + t57
+    t59 = t30 - t33 + t36
+    t60 = t39 + t41 - t42
+    t61 = t44 + t45 + t46
+    t62 = t15*t61 + t23*t60
+    t63 = t20*t59 + t62
+    t64 = t15*t27
+    t65 = t13*t35
+    t66 = -d_y*t13 + d_z*t9
+    t67 = t53**(-2.0)
+    t68 = d_y*t4 + d_z*t7
+    t69 = t1*t68
+    t70 = -t13
+    t71 = d_y*t18
+    t72 = -t17
+    t73 = d_y*t72 - t16 + t19
+    t74 = t15*(d_y*t70 + d_z*t9) - t23*t69 + t73*(d_z*t72 - t71)
+    t75 = t35*t4
+    t76 = t32*t7
+    t77 = s*t23
+    t78 = t18*t35
+    t79 = t17*t32
+    t80 = s*t51
+    t81 = d_z*t17 + t71
+    t82 = s*t15*(t32*t9 - t65) - t1*t77*(t75 + t76) - t38*t81 - t43*t69 + t48*t66 - t80*(t78 + t79)
+    t83 = t15*t54
+    t84 = s*t1
+    t85 = t32*t84
+    t86 = t6*t7
+    t87 = t4*t6
+    t88 = d_y*t86 - d_z*t87 + t2
+    t89 = -t0*t23
+    t90 = t23*t3
+    t91 = t15*t89 + t23*t88 + t73*t90
+    t92 = t35*t86
+    t93 = t32*t87
+    t94 = s*t15
+    t95 = -t0*t23*t48 - t0*t60*t94 + t3*t60*t80 + t38*t90 + t43*t88 + t77*(t29 + t92 - t93)
+    t96 = -t59
+    t97 = t15*t38 - t48*t51 + t61*t80 - t94*t96
+    t98 = -t97
+    t99 = d_z*t70 + t14
+    t100 = t20*t64
+    t101 = -t23*t64
+    t102 = t51*t54
+    t103 = 2*t55*t67
+    t104 = t23*t27
+    t105 = t104*t20
+    t106 = t23*t54
+    t107 = 2*t56
+    t108 = t1*t3
+    t109 = t0*t1
+    t110 = t109*t15 + t23*t6
+    t111 = t108*t20 + t110
+    t112 = t22*t23
+    t113 = t15*t9
+    t114 = t112 - t113 + t17*t51
+    t115 = t13*t15 + t21*t23
+    t116 = t115 - t18*t20
+    t117 = -t108*t38 + t109*t48 + t43*t6
+    t118 = -t108*t73 + t110
+    t119 = -t17*t38 - t22*t43 + t48*t9
+    t120 = -t112 + t113 + t72*t73
+    t121 = t13*t48 + t18*t38 + t21*t43
+    t122 = t115 + t18*t73
+    t123 = -t114
+    t124 = 2*t57
+    F = np.empty(shape + (7,))
+    F[..., 0] = -X_ao - t15*t50 + t48
+    F[..., 1] = C_y - Y_ao - t34 - t58
+    F[..., 2] = -Z_ao - t23*t50 + t43
+    F[..., 3] = -d_xo + t15
+    F[..., 4] = -d_yo - t20
+    F[..., 5] = -d_zo + t23
+    F[..., 6] = r_c*s - r_co
+    J = {}
+    J['orientation'] = np.zeros(shape + (7, 7))
+    J['orientation'][..., 0, 0] = t61 - t63*t64
+    J['orientation'][..., 0, 1] = s*t32*t9 - s*t65 + 2*t15*t55*t67*t74 - t56*t66 - t82*t83
+    J['orientation'][..., 0, 2] = s*t0*t1*t35*t7 + t0*t23*t54*t55 - t0*t40 - t11*t85 + 2*t15*t55*t67*t91 - t83*t95
+    J['orientation'][..., 0, 3] = 2*t15*t55*t67*t73*t99 - t58 - t83*t98
+    J['orientation'][..., 0, 4] = -t25*t54 + 1
+    J['orientation'][..., 0, 5] = t100
+    J['orientation'][..., 0, 6] = t101
+    J['orientation'][..., 1, 0] = -t102*(t51*t96 + t62) - t59
+    J['orientation'][..., 1, 1] = -s*t78 - s*t79 - t102*t82 + 2*t51*t55*t67*t74 + t54*t55*t81
+    J['orientation'][..., 1, 2] = -t10*t35*t84 - t102*t95 + t103*t51*t91 + t3*t40 + t5*t85 - t56*t90
+    J['orientation'][..., 1, 3] = -t102*t98 + t15*t54*t55 - t47 + 2*t51*t55*t67*t73*t99
+    J['orientation'][..., 1, 4] = t100
+    J['orientation'][..., 1, 5] = -t52*t54 + 1
+    J['orientation'][..., 1, 6] = t105
+    J['orientation'][..., 2, 0] = -t104*t63 + t60
+    J['orientation'][..., 2, 1] = t1*t54*t55*t68 - t106*t82 + 2*t23*t55*t67*t74 - t75*t84 - t76*t84
+    J['orientation'][..., 2, 2] = s*t29 + s*t92 - s*t93 + t103*t23*t91 - t106*t95 - t56*t88
+    J['orientation'][..., 2, 3] = t106*(t107*t73*t99 + t97)
+    J['orientation'][..., 2, 4] = t101
+    J['orientation'][..., 2, 5] = t105
+    J['orientation'][..., 2, 6] = -t24*t54 + 1
+    J['orientation'][..., 3, 1] = t66
+    J['orientation'][..., 3, 2] = t89
+    J['orientation'][..., 3, 3] = t51
+    J['orientation'][..., 4, 1] = -t81
+    J['orientation'][..., 4, 2] = t90
+    J['orientation'][..., 4, 3] = -t15
+    J['orientation'][..., 5, 1] = -t69
+    J['orientation'][..., 5, 2] = t88
+    J['orientation'][..., 6, 0] = r_c
+    J['cylinder'] = np.zeros(shape + (7, 7))
+    J['cylinder'][..., 0, 0] = s*(t0*t1 - t111*t64)
+    J['cylinder'][..., 0, 1] = s*(t114*t64 + t9)
+    J['cylinder'][..., 0, 2] = s*(t10 - t116*t64 - t12)
+    J['cylinder'][..., 0, 3] = t54*(-t109*t55 - t117*t15 + 2*t118*t15*t54*t55)
+    J['cylinder'][..., 0, 4] = t54*(-t119*t15 + 2*t120*t15*t54*t55 - t55*t9)
+    J['cylinder'][..., 0, 5] = t54*(-t121*t15 + 2*t122*t15*t54*t55 - t13*t55)
+    J['cylinder'][..., 1, 0] = -s*(t102*(-t108*t51 + t110) + t108)
+    J['cylinder'][..., 1, 1] = -s*(t102*t123 + t17)
+    J['cylinder'][..., 1, 2] = s*(t116*t20*t27 + t18)
+    J['cylinder'][..., 1, 3] = t54*(t108*t55 - t117*t51 + t118*t124)
+    J['cylinder'][..., 1, 4] = t54*(-t119*t51 + t120*t124 + t17*t55)
+    J['cylinder'][..., 1, 5] = t54*(-t121*t51 + 2*t122*t51*t54*t55 - t18*t55)
+    J['cylinder'][..., 2, 0] = s*(-t104*t111 + t6)
+    J['cylinder'][..., 2, 1] = -s*(t106*t123 + t22)
+    J['cylinder'][..., 2, 2] = s*(t1*t4 - t104*t116)
+    J['cylinder'][..., 2, 3] = t54*(-t117*t23 + 2*t118*t23*t54*t55 - t55*t6)
+    J['cylinder'][..., 2, 4] = t54*(t107*t120*t23 - t119*t23 + t22*t55)
+    J['cylinder'][..., 2, 5] = t54*(-t121*t23 + 2*t122*t23*t54*t55 - t21*t55)
+    J['cylinder'][..., 3, 3] = t109
+    J['cylinder'][..., 3, 4] = t9
+    J['cylinder'][..., 3, 5] = t13
+    J['cylinder'][..., 4, 3] = -t108
+    J['cylinder'][..., 4, 4] = t72
+    J['cylinder'][..., 4, 5] = t18
+    J['cylinder'][..., 5, 3] = t6
+    J['cylinder'][..., 5, 4] = -t22
+    J['cylinder'][..., 5, 5] = t21
+    J['cylinder'][..., 6, 6] = s
+    J['cylinder_observed'] = np.zeros(shape + (7, 7))
+    J['cylinder_observed'][..., 0, 0] = -1
+    J['cylinder_observed'][..., 1, 1] = -1
+    J['cylinder_observed'][..., 2, 2] = -1
+    J['cylinder_observed'][..., 3, 3] = -1
+    J['cylinder_observed'][..., 4, 4] = -1
+    J['cylinder_observed'][..., 5, 5] = -1
+    J['cylinder_observed'][..., 6, 6] = -1
     return F, J

@@ -145,6 +145,11 @@ _ROWS = (
          Shape((("X_0", "length"), ("Y_0", "length"), ("Z_0", "length"), ("R", "length")), "centre", 2,
                ("circle_point", "circle_plane"), (), "circle_radius", "R", "circle_similarity", "fit_circle",
                "circle")),
+    Kind("cylinder", 6, None, "length", "optional", False, (), False, (),
+         ("cylinder", "cylinder_axis", "cylinder_radius"), (), 13, "tab:olive",
+         Shape((("X_a", "length"), ("Y_a", "length"), ("Z_a", "length"), ("d_x", "1"), ("d_y", "1"), ("d_z", "1"),
+                ("r_c", "length")), "axis point", 3, ("cylinder",), ("cylinder_axis",), "cylinder_radius", "r_c",
+               "cylinder_similarity", "conditions", "conditions")),
     Kind("control_point", 1, 1, "coordinates", "required", True, (), False, (),
          ("point_coordinates", "observed_exterior"), ("absolute_control",), 0, "tab:orange"),
 )

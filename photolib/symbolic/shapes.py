@@ -1,7 +1,8 @@
-"""Known shapes without distinct points: sphere and circle, Eq. (50)-(54)."""
+"""Known shapes without distinct points: sphere and circle, Eq. (50)-(54); the cylinder (not in the paper)."""
 import sympy as sp
 
 from .core import Block, Condition, point
+from .similarity import orientation, reduction, rotated, s, similar
 
 pj = point("point_j", "j")
 p1, p2, p3, p4, pi = (point(f"point_{k}", k) for k in ("1", "2", "3", "4", "i"))
@@ -118,3 +119,77 @@ def _circle_radius():
 
 
 CONDITIONS += [_sphere_radius(), _circle_radius()]
+
+
+# A cylinder (not in the paper; a pipe, a mast, a strut of extraterrestrial hardware): a point a of its
+# axis, the axis direction d and the radius r, with |d| = 1 and a.d = 0 (a the axis point nearest the
+# origin) as internal conditions, so that the seven parameters are regular.
+Xa, Ya, Za = sp.symbols("X_a Y_a Z_a", real=True)
+dx, dy, dz = sp.symbols("d_x d_y d_z", real=True)
+rc = sp.Symbol("r_c", real=True)
+cylinder = Block("cylinder", "shape", (Xa, Ya, Za, dx, dy, dz, rc))
+_CYLINDER_NOTE = ("Not in the paper: a shape of extraterrestrial hardware (a pipe, a mast), written like the "
+                  "sphere of Eq. (50): a condition per point with the shape's parameters as extra unknowns.")
+
+
+def _cylinder():
+    a, d = sp.Matrix([Xa, Ya, Za]), sp.Matrix([dx, dy, dz])
+    q = (sp.Matrix(pj.symbols) - a).cross(d)
+    return Condition(
+        eq="50", name="cylinder", family="shapes", kind="shape",
+        title="point j on the cylinder (axis point a, direction d, radius r)",
+        blocks=[pj, cylinder], expression=sp.Matrix([q.dot(q) - rc**2 * d.dot(d)]),
+        count="n equations with 7 shape parameters and 2 internal conditions: n - 5 net conditions, n >= 6",
+        independent=lambda n: n, net=lambda n: n - 5, min_points=6, shared=0, repeat=True,
+        doc=("|(X_j - a) x d|^2 - r^2 |d|^2 = 0 for every point: its distance from the axis through a along d "
+             "is r (both sides times |d|^2, polynomial). Five points in general position determine a "
+             "cylinder (finitely many); the sixth gives the first condition."),
+        note=_CYLINDER_NOTE,
+    )
+
+
+def _cylinder_axis():
+    a, d = sp.Matrix([Xa, Ya, Za]), sp.Matrix([dx, dy, dz])
+    return Condition(
+        eq="50", name="cylinder_axis", family="shapes", kind="constraint",
+        title="the cylinder's axis: a unit direction d, the axis point a nearest the origin",
+        blocks=[cylinder], expression=sp.Matrix([d.dot(d) - 1, a.dot(d)]),
+        count="2 per cylinder", independent=lambda n: 2, min_points=0,
+        doc=("|d|^2 - 1 = 0 and a.d = 0: an axis has four degrees of freedom, a and d six; these two "
+             "conditions on the shape parameters alone make them regular."),
+        note=_CYLINDER_NOTE,
+    )
+
+
+def _cylinder_radius():
+    return Condition(
+        eq="50", name="cylinder_radius", family="shapes", kind="observed",
+        title="known radius r of the cylinder (a, d, r_c)",
+        blocks=[cylinder, r_known], expression=sp.Matrix([rc - r_known.symbols[0]]),
+        count="1 per cylinder of known radius", independent=lambda n: 1, min_points=0,
+        doc="The radius r_c is a shape parameter; a known (observed) radius r gives F = r_c - r = 0.",
+        note=_CYLINDER_NOTE,
+    )
+
+
+def _cylinder_similarity():
+    a, d = sp.Matrix([Xa, Ya, Za]), sp.Matrix([dx, dy, dz])
+    moved, turned = similar(a), rotated(d)
+    nearest = moved - moved.dot(turned) / turned.dot(turned) * turned      # again the axis point with a.d = 0
+    observed = Block("cylinder_observed", "observation",
+                     sp.symbols("X_ao Y_ao Z_ao d_xo d_yo d_zo r_co", real=True))
+    F = sp.Matrix(list(nearest) + list(turned) + [s * rc]) - sp.Matrix(observed.symbols)
+    return Condition(
+        eq="1,50", name="cylinder_similarity", family="shapes", kind="sequential",
+        title="cylinder parameters (a, d, r_c) under the similarity of Eq. (1)",
+        blocks=[orientation, cylinder, observed, reduction], expression=F,
+        count="7 per cylinder", independent=lambda n: 7, min_points=0,
+        doc=("The axis point moves like a point and is taken back to the axis point nearest the origin, "
+             "a' - (a'.d') d' / |d'|^2; the direction turns, d' = R d; the radius r' = s r. At the identity "
+             "J['orientation'] is the 7 x 7 block of a cylinder in the datum matrix G, tangent to its "
+             "internal conditions."),
+        note=_CYLINDER_NOTE,
+    )
+
+
+CONDITIONS += [_cylinder(), _cylinder_axis(), _cylinder_radius(), _cylinder_similarity()]
