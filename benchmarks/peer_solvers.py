@@ -4,7 +4,8 @@ Each ``solve_<name>(net)`` takes the network dict of peers.make_network (arrays
 in photolib's conventions, metres) and returns a dict with the adjusted photos
 (``rotations`` R (P, 3, 3) and ``stations`` (P, 3) in photolib's convention:
 [U V W] = R (X - Xc), x = x0 - f U/W), ``points`` (M, 3), ``iterations``,
-``solve_s`` (the solver call alone) and ``conversion_error``: the largest
+``solve_s`` (the solver call alone, wall clock), ``solve_cpu_s`` (its CPU
+seconds, all threads: comparable on a shared machine) and ``conversion_error``: the largest
 difference (metres on the photo) between the peer's projection of the true
 network and photolib's noise-free photo coordinates, checked before timing.
 
@@ -70,13 +71,13 @@ def solve_photolib(net, dense=None):
     for kind in ("horizontal_plane", "vertical_plane"):
         for members in net.get(kind, []):
             b.add_control(ControlItem(kind, [point_ids[j] for j in members]))
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     result = b.adjust(datum=[hold_photo(photo_ids[0]), hold_photo(photo_ids[1])], statistics=False)
-    solve = time.perf_counter() - start
+    solve, cpu = time.perf_counter() - start, time.process_time() - cpu
     return {"rotations": np.array([result.rotations[p] for p in photo_ids]),
             "stations": np.array([result.photos[p][3:] for p in photo_ids]),
             "points": np.array([result.points[q] for q in point_ids]),
-            "iterations": result.iterations + result.approach.get("iterations", 0), "solve_s": solve,
+            "iterations": result.iterations + result.approach.get("iterations", 0), "solve_s": solve, "solve_cpu_s": cpu,
             "conversion_error": 0.0}
 
 
@@ -135,15 +136,15 @@ def solve_scipy(net):
     x0 = np.concatenate([net["exteriors"][~held].reshape(-1), net["points"].reshape(-1)])
     F, _ = collinearity(net["true_exteriors"][k], net["true_points"][j], np.zeros(2), net["interior"])
     conversion = float(np.max(np.abs(-F - net["xy_true"])))
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     result = least_squares(residuals, x0, jac=jacobian, method="trf", x_scale="jac", tr_solver="lsmr",
                            ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=200,
                            tr_options={"atol": 1e-14, "btol": 1e-14})     # LSMR to convergence: the same cost
-    solve = time.perf_counter() - start
+    solve, cpu = time.perf_counter() - start, time.process_time() - cpu
     from photolib.model.rotation import rotation_opk
     ext, pts = unpack(result.x)
     return {"rotations": np.array([rotation_opk(*e[:3]) for e in ext]), "stations": ext[:, 3:], "points": pts,
-            "iterations": int(result.njev), "solve_s": solve, "conversion_error": conversion}
+            "iterations": int(result.njev), "solve_s": solve, "solve_cpu_s": cpu, "conversion_error": conversion}
 
 
 # ----------------------------------------------------------------------------
@@ -225,9 +226,9 @@ def solve_pycolmap(net):
     config.set_constant_rig_from_world_pose(1)
     config.set_constant_rig_from_world_pose(2)
     adjuster = pycolmap.create_default_bundle_adjuster(options, config, rec)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     summary = adjuster.solve()
-    solve = time.perf_counter() - start
+    solve, cpu = time.perf_counter() - start, time.process_time() - cpu
     ceres = summary.ceres_summary
     rotations, stations = [], []
     for p in range(len(net["exteriors"])):
@@ -237,7 +238,7 @@ def solve_pycolmap(net):
         stations.append(c)
     return {"rotations": np.array(rotations), "stations": np.array(stations),
             "points": np.array([rec.point3D(i).xyz for i in ids]),
-            "iterations": int(ceres.num_successful_steps + ceres.num_unsuccessful_steps), "solve_s": solve,
+            "iterations": int(ceres.num_successful_steps + ceres.num_unsuccessful_steps), "solve_s": solve, "solve_cpu_s": cpu,
             "conversion_error": worst}
 
 
@@ -311,9 +312,9 @@ def solve_gtsam(net):
         params.setMaxIterations(100)
         params.setLinearSolverType(linear_solver)
         optimizer = gtsam.LevenbergMarquardtOptimizer(graph, initial, params)
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         values = optimizer.optimize()
-        solve = time.perf_counter() - start
+        solve, cpu = time.perf_counter() - start, time.process_time() - cpu
         if optimizer.iterations() > 0:        # Cholesky may call the 1e-6 m penalties indeterminate: QR then
             break
     rotations, stations = [], []
@@ -323,7 +324,7 @@ def solve_gtsam(net):
         stations.append(np.asarray(wTc.translation()))
     return {"rotations": np.array(rotations), "stations": np.array(stations),
             "points": np.array([values.atPoint3(L[q]) for q in range(M)]),
-            "iterations": int(optimizer.iterations()), "solve_s": solve, "conversion_error": worst}
+            "iterations": int(optimizer.iterations()), "solve_s": solve, "solve_cpu_s": cpu, "conversion_error": worst}
 
 
 SOLVERS = {"photolib": solve_photolib, "pycolmap": solve_pycolmap, "gtsam": solve_gtsam, "scipy": solve_scipy}

@@ -16,7 +16,8 @@ solver) over ``--repeats`` repetitions and the minimum of each time is
 reported.  Before timing, each peer's camera conversion is checked against
 the noise-free photo coordinates (``conv``, metres on the photo).
 
-Columns: time per iteration, iterations, total solve (the solver call),
+Columns: time per iteration, iterations, total solve (the solver call; wall
+clock, and its CPU seconds over all threads, which a shared machine disturbs less),
 whole process (start of the interpreter to the end: import, reading the
 network, building, solving), peak MB, final RMS of the photo coordinates
 (micrometres), v^T P v relative to photolib's, and the largest difference of
@@ -92,7 +93,8 @@ def run_child(name, solver):
         peak = next((float(l.split()[1]) / 1024.0 for l in status if l.startswith("VmHWM:")), None)
     if peak is None:
         peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    print(json.dumps({"iterations": out["iterations"], "solve_s": out["solve_s"], "peak_mb": peak,
+    print(json.dumps({"iterations": out["iterations"], "solve_s": out["solve_s"], "solve_cpu_s": out["solve_cpu_s"],
+                      "peak_mb": peak,
                       "conversion_error": out["conversion_error"]}))
 
 
@@ -109,14 +111,15 @@ def run(name, solver, env):
 
 
 def table(rows):
-    header = ["network", "solver", "s/iter", "iter", "solve s", "process s", "peak MB", "RMS um", "vTPv/photolib",
-              "max |dX| m", "conv m", "solve / photolib"]
+    header = ["network", "solver", "s/iter", "iter", "solve s", "CPU s", "process s", "peak MB", "RMS um",
+              "vTPv/photolib", "max |dX| m", "conv m", "solve / photolib", "CPU / photolib"]
     lines = [header]
     for r in rows:
         lines.append([r["network"], r["solver"], f"{r['solve_s'] / max(r['iterations'], 1):.4f}", str(r["iterations"]),
-                      f"{r['solve_s']:.3f}", f"{r['whole_s']:.2f}", f"{r['peak_mb']:.0f}", f"{1e6 * r['rms']:.4f}",
+                      f"{r['solve_s']:.3f}", f"{r['solve_cpu_s']:.3f}", f"{r['whole_s']:.2f}", f"{r['peak_mb']:.0f}",
+                      f"{1e6 * r['rms']:.4f}",
                       f"{r['cost_ratio']:.10f}", f"{r['agreement']:.1e}", f"{r['conversion_error']:.1e}",
-                      f"{r['ratio']:.2f}"])
+                      f"{r['ratio']:.2f}", f"{r['cpu_ratio']:.2f}"])
     widths = [max(len(l[k]) for l in lines) for k in range(len(header))]
     text = ["  ".join(c.rjust(w) for c, w in zip(l, widths)) for l in lines]
     text.insert(1, "-" * len(text[0]))
@@ -153,7 +156,7 @@ def main(argv=None):
                       f"{row['iterations']} iterations", file=sys.stderr)
                 key = (name, solver)
                 if key in best:
-                    for field in ("solve_s", "whole_s", "peak_mb"):
+                    for field in ("solve_s", "solve_cpu_s", "whole_s", "peak_mb"):
                         row[field] = min(row[field], best[key][field])
                 best[key] = row
     rows = []
@@ -172,6 +175,7 @@ def main(argv=None):
             r["cost_ratio"] = r["cost"] / reference[1]["cost"]
             r["agreement"] = float(np.max(np.abs(solution["points"] - reference[0]["points"])))
             r["ratio"] = r["solve_s"] / reference[1]["solve_s"]
+            r["cpu_ratio"] = r["solve_cpu_s"] / reference[1]["solve_cpu_s"]
             rows.append(r)
     print(table(rows))
     return 0
