@@ -77,7 +77,8 @@ def solve_photolib(net, dense=None):
     return {"rotations": np.array([result.rotations[p] for p in photo_ids]),
             "stations": np.array([result.photos[p][3:] for p in photo_ids]),
             "points": np.array([result.points[q] for q in point_ids]),
-            "iterations": result.iterations + result.approach.get("iterations", 0), "solve_s": solve, "solve_cpu_s": cpu,
+            "iterations": result.iterations + result.approach.get("iterations", 0),
+            "solve_s": solve, "solve_cpu_s": cpu,
             "conversion_error": 0.0}
 
 
@@ -238,7 +239,8 @@ def solve_pycolmap(net):
         stations.append(c)
     return {"rotations": np.array(rotations), "stations": np.array(stations),
             "points": np.array([rec.point3D(i).xyz for i in ids]),
-            "iterations": int(ceres.num_successful_steps + ceres.num_unsuccessful_steps), "solve_s": solve, "solve_cpu_s": cpu,
+            "iterations": int(ceres.num_successful_steps + ceres.num_unsuccessful_steps),
+            "solve_s": solve, "solve_cpu_s": cpu,
             "conversion_error": worst}
 
 
