@@ -84,7 +84,8 @@ def main(argv=None):
         best = run if best is None else {k: min(best.get(k, run[k]), run[k]) for k in run}
     order = ["layout", "linearize", "datum+other", "assemble", "eliminate", "solve", "back-substitute", "update"]
     best["datum+other"] = best["total"] - sum(best.get(k, 0.0) for k in order if k != "datum+other")
-    print(f"{args.network}: {best['iterations']} iterations, {best['total']:.3f} CPU s in Bundle.adjust (minimum of {args.repeats})")
+    print(f"{args.network}: {best['iterations']} iterations, {best['total']:.3f} CPU s in Bundle.adjust "
+          f"(minimum of {args.repeats})")
     for k in order:
         print(f"  {k:<16} {best.get(k, 0.0):8.3f} s")
     if args.profile:
