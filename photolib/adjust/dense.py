@@ -12,7 +12,9 @@ with the weight (A Q A^T)^-1 of the conditions, all matrices dense:
 :class:`Observations`          the observation vector l and its variances
 :class:`Chain`                 object coordinates X = s R x + C of model points, Eq. (1)
 :class:`Term`                  one generated condition over the instances of one control item
-:func:`assemble`               misclosures F, A = dF/dl and B = dF/dx of all terms
+:class:`Assembly`              misclosures F, A = dF/dl and B = dF/dx of fixed terms: one
+                               generated call per condition for all its instances, the
+                               bookkeeping done once (:func:`assemble`: once, for one call)
 :func:`gauss_helmert`          the iterated adjustment, an :class:`Adjustment`
 =============================  =============================================================
 
@@ -35,7 +37,7 @@ from .increments import (LEVEL_FORMS, absolute_control_at_increment, at_incremen
 from .linalg import bordered_scale, minimum_norm_solve
 from .statistics import a_posteriori_sigma0
 
-__all__ = ["Observations", "Chain", "Term", "assemble", "cofactor_of_conditions", "condition_blocks",
+__all__ = ["Observations", "Chain", "Term", "Assembly", "assemble", "cofactor_of_conditions", "condition_blocks",
     "block_eigh", "Adjustment", "gauss_helmert"]
 
 
