@@ -123,7 +123,8 @@ def recorded(monkeypatch):
 
 
 def _every_kind():
-    """A stereo model whose control holds every kind, the sphere and the circle with and without radius."""
+    """A stereo model whose control holds every kind with object-space conditions of the sequential system
+    (photolib.model.kinds), the sphere and the circle with and without radius."""
     scene = surface_scene(2, line_points=5)
     model = stereo_model(2, 1e-3, scene=scene)
     names = set(MODEL_SURFACE_CONTROL) | {"deck_edge_x", "deck_edge_y", "leg_2", "boulder", "crater_rim",
@@ -132,9 +133,9 @@ def _every_kind():
     return model, items
 
 
-def test_the_every_kind_control_holds_every_kind():
+def test_the_every_kind_control_holds_every_kind_of_the_sequential_system():
     _, items = _every_kind()
-    assert {i.kind for i in items} == set(KIND_TABLE)
+    assert {i.kind for i in items} == {name for name, kind in KIND_TABLE.items() if kind.sequential}
 
 
 def test_batched_assembly_agrees_with_the_per_instance_reference_on_every_kind():
