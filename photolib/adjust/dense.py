@@ -271,7 +271,7 @@ class _Group:
                 if source[2] is not None:                     # chain rule through X = s R x + C, Eq. (1)
                     dF_dx += np.einsum("nrk,nku->nru", Jb, transformed[1][source[2]])
                     Jb = np.einsum("nrk,nkm->nrm", Jb, transformed[2][source[2]])
-                dF_dl.append(np.broadcast_to(Jb, (N, r, 3)))
+                dF_dl.append(Jb if Jb.shape == (N, r, 3) else np.broadcast_to(Jb, (N, r, 3)))
             elif source[0] == "vector":
                 Jb = J[bname]
                 for k, (what, column) in enumerate(source[1]):
