@@ -14,8 +14,7 @@ from photolib.plots.common import FIGURES_DIR_VARIABLE
 
 ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOKS = ROOT / "notebooks"
-PENDING = {"25_sphere_and_circle.ipynb"}          # under revision: its exercises come with the revision
-CHAPTERS = sorted(p for p in NOTEBOOKS.glob("*.ipynb") if re.match(r"(1\d|2\d)_", p.name) and p.name not in PENDING)
+CHAPTERS = sorted(p for p in NOTEBOOKS.glob("*.ipynb") if re.match(r"(1\d|2\d)_", p.name))
 EXECUTED = "22_planes.ipynb"           # a chapter that runs in a few seconds
 
 
