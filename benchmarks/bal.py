@@ -1,15 +1,15 @@
-"""photolib's `bal` command next to SciPy's cookbook solver on the BAL Ladybug problem 49.
+"""photolib's `bal` command next to SciPy's cookbook solver and pycolmap (Ceres) on the BAL Ladybug problem 49.
 
-    python benchmarks/bal.py [--problem data/bal/problem-49-7776-pre.txt.bz2] [--iterations 100]
+    python benchmarks/bal.py [--problem data/bal/problem-49-7776-pre.txt.bz2] [--iterations 100] [--peers scipy,pycolmap]
 
 Each solver runs in a process of its own (peak memory = its maximum resident set size), one
 BLAS thread.  photolib: ``python -m photolib bal`` (--json gives its cost, iterations, seconds).
 SciPy: the cookbook "Large-scale bundle adjustment in scipy"
 (https://scipy-cookbook.readthedocs.io/items/bundle_adjustment.html): least_squares, trust
 region reflective, a finite-difference Jacobian with the sparsity pattern, x_scale='jac',
-ftol=1e-4 -- run with the first Python that imports scipy: this one, build/bench-venv or
-build/bal-venv (`make benchmark` installs benchmarks/requirements.txt there; scipy is never a
-dependency of photolib).  Both costs are 1/2 sum |r|^2 in pixels^2 over all observations.
+ftol=1e-4.  pycolmap: COLMAP's bundle adjuster (Ceres, dense Schur, see pycolmap_ceres).  Each
+peer runs with the first Python that imports it: this one, build/bench-venv or build/bal-venv
+(`make benchmark` installs benchmarks/requirements.txt there; no peer is a dependency of photolib).  Both costs are 1/2 sum |r|^2 in pixels^2 over all observations.
 """
 import argparse
 import json
@@ -80,6 +80,71 @@ def scipy_cookbook(path):
             "peak_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
+def pycolmap_ceres(path):
+    """COLMAP's bundle adjuster (Ceres, dense Schur, 100 iterations at most) on ``path``: its statistics.
+
+    BAL's camera looks down -z with y up; COLMAP's down +z with y down: cam_from_world = M (R, t),
+    M = diag(1, -1, -1), a RADIAL camera (f, 0, 0, k1, k2) and pixels (x, -y).  Ceres drops the
+    observations behind their camera from its cost; the final cost here is photolib's over all.
+    """
+    from dataclasses import replace
+
+    import numpy as np
+    import pycolmap
+
+    from photolib.project.bal import read_bal
+    from photolib.simultaneous.bal_bundle import cost_of, evaluate
+
+    start = time.perf_counter()
+    p = read_bal(path)
+    M = np.diag([1.0, -1.0, -1.0])
+    rec = pycolmap.Reconstruction()
+    cams, pts = p.camera_index, p.point_index
+    uv = np.column_stack([p.observations[:, 0], -p.observations[:, 1]])
+    order = np.argsort(cams, kind="stable")
+    slot = np.empty(len(cams), int)
+    for c in range(len(p.cameras)):
+        f, k1, k2 = p.cameras[c, 3:]
+        rec.add_camera_with_trivial_rig(pycolmap.Camera(camera_id=c + 1, model="RADIAL", width=2000, height=2000,
+                                                        params=[f, 0.0, 0.0, k1, k2]))
+        mine = order[cams[order] == c]
+        slot[mine] = np.arange(len(mine))
+        image = pycolmap.Image(name=f"C{c}", keypoints=uv[mine], camera_id=c + 1, image_id=c + 1)
+        rec.add_image_with_trivial_frame(image, pycolmap.Rigid3d(pycolmap.Rotation3d(M @ p.rotations[c]),
+                                                                 M @ p.cameras[c, :3]))
+    by_point = np.argsort(pts, kind="stable")
+    starts = np.searchsorted(pts[by_point], np.arange(len(p.points) + 1))
+    ids = [rec.add_point3D(p.points[q], pycolmap.Track([pycolmap.TrackElement(int(cams[o]) + 1, int(slot[o]))
+                                                        for o in by_point[starts[q]:starts[q + 1]]]))
+           for q in range(len(p.points))]
+    options = pycolmap.BundleAdjustmentOptions()
+    options.refine_focal_length, options.refine_principal_point, options.refine_extra_params = True, False, True
+    solver = options.ceres.solver_options
+    solver.num_threads, solver.max_num_iterations = 1, 100
+    solver.linear_solver_type = type(solver.linear_solver_type).DENSE_SCHUR
+    config = pycolmap.BundleAdjustmentConfig()
+    for c in range(len(p.cameras)):
+        config.add_image(c + 1)
+    summary = pycolmap.create_default_bundle_adjuster(options, config, rec).solve().ceres_summary
+    rotations, cameras = [], p.cameras.copy()
+    for c in range(len(p.cameras)):
+        pose = rec.image(c + 1).cam_from_world()
+        rotations.append(M @ pose.rotation.matrix())
+        cameras[c, :3] = M @ np.asarray(pose.translation)
+        params = rec.camera(c + 1).params
+        cameras[c, 3:] = params[0], params[3], params[4]
+    adjusted = replace(p, rotations=np.array(rotations), cameras=cameras,
+                       points=np.array([rec.point3D(i).xyz for i in ids]))
+    return {"initial_cost": cost_of(evaluate(p)[0]), "final_cost": cost_of(evaluate(adjusted)[0]),
+            "ceres_final_cost": float(summary.final_cost),
+            "iterations": int(summary.num_successful_steps + summary.num_unsuccessful_steps),
+            "seconds": time.perf_counter() - start,
+            "peak_MB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+PEERS = {"scipy": ("scipy", scipy_cookbook), "pycolmap": ("pycolmap", pycolmap_ceres)}
+
+
 def run_photolib(problem, iterations):
     with tempfile.TemporaryDirectory() as tmp:
         stats = os.path.join(tmp, "stats.json")
@@ -93,19 +158,20 @@ def run_photolib(problem, iterations):
     return out
 
 
-def peer_python():
+def peer_python(module):
     for python in PEER_PYTHONS:
-        if os.path.exists(python) and subprocess.run([python, "-c", "import scipy"], capture_output=True).returncode == 0:
+        if os.path.exists(python) and subprocess.run([python, "-c", f"import {module}"], capture_output=True,
+                                                     env=ENV).returncode == 0:
             return python
     return None
 
 
-def run_scipy(problem):
-    python = peer_python()
+def run_peer(name, problem):
+    python = peer_python(PEERS[name][0])
     if python is None:
         return None
     start = time.perf_counter()
-    out = subprocess.run([python, os.path.abspath(__file__), "--peer", problem], check=True, env=ENV,
+    out = subprocess.run([python, os.path.abspath(__file__), "--peer", name, problem], check=True, env=ENV,
                          capture_output=True, text=True)
     stats = json.loads(out.stdout.strip().splitlines()[-1])
     stats["process_seconds"] = time.perf_counter() - start
@@ -116,24 +182,25 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--problem", default=PROBLEM)
     parser.add_argument("--iterations", type=int, default=100)
-    parser.add_argument("--peer", help=argparse.SUPPRESS)         # internal: run the scipy cookbook on this file
-    parser.add_argument("--skip-scipy", action="store_true")
+    parser.add_argument("--peers", default="scipy,pycolmap", help="comma-separated: scipy, pycolmap (or none)")
+    parser.add_argument("--peer", nargs=2, help=argparse.SUPPRESS)   # internal: run one peer on a file
     args = parser.parse_args(argv)
     if args.peer:
-        print(json.dumps(scipy_cookbook(args.peer)))
+        print(json.dumps(PEERS[args.peer[0]][1](args.peer[1])))
         return 0
     rows = [("photolib", run_photolib(args.problem, args.iterations))]
-    if not args.skip_scipy:
-        scipy_stats = run_scipy(args.problem)
-        rows.append(("scipy cookbook", scipy_stats) if scipy_stats else ("scipy cookbook", None))
+    for name in [n for n in args.peers.split(",") if n in PEERS]:
+        rows.append((name, run_peer(name, args.problem)))
     print(f"BAL {os.path.basename(args.problem)}: cost 1/2 sum |r|^2 (pixels^2) over all observations")
-    print(f"{'solver':16s} {'initial cost':>13s} {'final cost':>13s} {'iterations':>10s} {'s':>7s} {'MB':>6s}")
+    print(f"{'solver':10s} {'initial cost':>13s} {'final cost':>13s} {'iterations':>10s} {'s':>7s} {'MB':>6s}")
     for name, s in rows:
         if s is None:
-            print(f"{name:16s} (scipy not importable: run `make benchmark` or see benchmarks/requirements.txt)")
+            print(f"{name:10s} (not importable: `make benchmark` installs benchmarks/requirements.txt)")
             continue
-        print(f"{name:16s} {s['initial_cost']:13.6e} {s['final_cost']:13.6e} {s['iterations']:10d} "
-              f"{s['process_seconds']:7.1f} {s['peak_MB']:6.0f}")
+        extra = f"  (Ceres' own cost, without the points behind a camera: {s['ceres_final_cost']:.6e})" \
+            if "ceres_final_cost" in s else ""
+        print(f"{name:10s} {s['initial_cost']:13.6e} {s['final_cost']:13.6e} {s['iterations']:10d} "
+              f"{s['process_seconds']:7.1f} {s['peak_MB']:6.0f}{extra}")
     return 0
 
 
