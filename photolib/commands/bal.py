@@ -5,6 +5,10 @@ adjusts it with each camera's rotation, translation, f, k1 and k2 free
 (photolib.simultaneous.bal_bundle: Levenberg-Marquardt on the reduced camera system), prints
 the cost 1/2 sum |r|^2 in pixels^2 at the start and after each iteration, and writes the
 solution in BAL's own text format (--out) and the statistics (--json).
+
+The reduced camera matrix is small (9 x cameras); on a machine shared with other jobs, BLAS
+threads that wait for work slow every step down (2x measured here): run with
+OPENBLAS_NUM_THREADS=1 there, as benchmarks/bal.py does.
 """
 import resource
 import sys

@@ -70,6 +70,7 @@ class _Groups:
 
     def __init__(self, index, count):
         self.order = np.argsort(index, kind="stable")
+        self.sorted = bool(np.all(index[1:] >= index[:-1]))     # no gather needed
         sorted_index = index[self.order]
         self.starts = np.flatnonzero(np.r_[True, sorted_index[1:] != sorted_index[:-1]])
         self.present = sorted_index[self.starts]
@@ -77,7 +78,7 @@ class _Groups:
 
     def sum(self, values):
         out = np.zeros((self.count,) + values.shape[1:])
-        out[self.present] = np.add.reduceat(values[self.order], self.starts, axis=0)
+        out[self.present] = np.add.reduceat(values if self.sorted else values[self.order], self.starts, axis=0)
         return out
 
 
@@ -179,6 +180,10 @@ def adjust_bal(problem, iterations=100, damping=1e-4, tolerance=1e-7, progress=N
     if 8 * (CAMERA_UNKNOWNS * n_cameras) ** 2 > MAX_REDUCED_BYTES:
         raise ValueError(f"{n_cameras} cameras: the dense reduced camera matrix would need "
                          f"{8 * (CAMERA_UNKNOWNS * n_cameras) ** 2 / 1e9:.1f} GB (at most {MAX_REDUCED_BYTES / 1e9:g} GB)")
+    given = problem
+    by_camera = np.argsort(problem.camera_index, kind="stable")     # camera sums without a gather
+    problem = replace(problem, camera_index=problem.camera_index[by_camera],
+                      point_index=problem.point_index[by_camera], observations=problem.observations[by_camera])
     layout = _Layout(problem)
     start = time.perf_counter()
     F, A, B = evaluate(problem)
@@ -220,4 +225,5 @@ def adjust_bal(problem, iterations=100, damping=1e-4, tolerance=1e-7, progress=N
         if damping > MAX_DAMPING:
             stop = "converged: no step decreases the cost"
             break
-    return BALSolution(problem, initial, cost, len(history), history, stop)
+    adjusted = replace(given, rotations=problem.rotations, cameras=problem.cameras, points=problem.points)
+    return BALSolution(adjusted, initial, cost, len(history), history, stop)

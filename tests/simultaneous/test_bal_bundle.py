@@ -81,6 +81,10 @@ def test_a_slice_of_the_ladybug_problem():
     assert solution.cost < 0.01 * solution.initial_cost
     assert np.sqrt(2 * solution.cost / keep.sum()) < 1.0      # RMS below a pixel per coordinate
     assert solution.iterations == len(solution.history) <= 15
+    # the observations keep the file's order (sorted by point), and the solution has the reported cost
+    np.testing.assert_array_equal(solution.problem.camera_index, sliced.camera_index)
+    np.testing.assert_array_equal(solution.problem.observations, sliced.observations)
+    assert cost_of(evaluate(solution.problem)[0]) == pytest.approx(solution.cost, rel=1e-12)
 
 
 def test_a_camera_without_observations_and_one_ray_points_are_damped_not_singular():
