@@ -16,6 +16,7 @@ import time
 
 from ..project.bal import BALFileError, read_bal, write_bal
 from ..project.files import write_json_atomic
+from ..project.outputs import OutputError, plan_outputs
 from ..simultaneous.bal_bundle import adjust_bal
 
 HELP = "adjust a BAL problem (Agarwal et al. 2010), plain or .bz2; --out SOLUTION.txt in BAL format"
@@ -61,6 +62,11 @@ def solve(path, iterations, out=None):
 def run(args):
     if args.iterations < 1:
         print(f"bal: --iterations must be at least 1, got {args.iterations}", file=sys.stderr)
+        return 2
+    try:                                     # the output paths are checked before the adjustment runs
+        plan_outputs({"--out": args.out, "--json": args.json}, protect=(args.problem,))
+    except OutputError as error:
+        print(f"bal: {error}", file=sys.stderr)
         return 2
     try:
         solution, stats = solve(args.problem, args.iterations, args.out)

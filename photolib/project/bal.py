@@ -19,7 +19,7 @@ import numpy as np
 
 from ..model.rotation import axis_angle_from_matrix, rotation_about_line
 from ..simultaneous.bal_bundle import BALProblem
-from .files import write_text_atomic
+from .files import write_outputs
 
 
 class BALFileError(ValueError):
@@ -141,9 +141,6 @@ def bal_text(problem):
 
 
 def write_bal(path, problem):
-    """Write ``problem`` atomically in BAL's text format (bz2 when the name ends in .bz2)."""
+    """Write ``problem`` completely or not at all in BAL's text format (bz2 when the name ends in .bz2)."""
     text = bal_text(problem)
-    if str(path).endswith(".bz2"):
-        Path(path).write_bytes(bz2.compress(text.encode("ascii")))
-    else:
-        write_text_atomic(path, text)
+    write_outputs({path: bz2.compress(text.encode("ascii")) if str(path).endswith(".bz2") else text})

@@ -104,3 +104,10 @@ def test_command_adjusts_and_writes_bal(tmp_path, capsys):
     final = float(printed.split("final cost ")[1].split()[0])
     assert cost_of(evaluate(solution)[0]) == pytest.approx(final, rel=1e-6, abs=1e-12)
     assert "\"final_cost\"" in stats.read_text()
+
+
+def test_command_checks_the_outputs_before_adjusting(tmp_path, capsys):
+    path, _ = small_file(tmp_path)
+    assert cli.main(["bal", str(path), "--out", str(path)]) == 2          # would overwrite its input
+    assert "iteration" not in capsys.readouterr().out
+    assert cli.main(["bal", str(path), "--out", str(tmp_path)]) == 2                # a folder, not a file
