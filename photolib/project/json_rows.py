@@ -87,8 +87,9 @@ def _encode_value(value):
 
 def _encoded(values, kind):
     """A column as a list of JSON texts."""
-    if not isinstance(values, np.ndarray):
-        return [_encode_value(v) for v in values]
+    if not isinstance(values, np.ndarray):           # ids repeat (a photo's on every line): each encoded once
+        texts = {v: _encode_value(v) for v in set(values)}
+        return list(map(texts.__getitem__, values))
     values = np.asarray(values, dtype=float)
     finite = np.isfinite(values)
     if kind == "number" and not finite.all():
