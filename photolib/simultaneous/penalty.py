@@ -6,9 +6,9 @@ equations of its appendix (photolib.adjust.reduction)::
     [ N  C^T ] [dx]   [  b ]
     [ C   0  ] [ k ] = [ -w ].
 
-Bundle-adjustment libraries of today (Ceres, GTSAM; Triggs et al. 2000,
-sec. 4) usually write the same condition as one more observation with a
-tiny standard deviation sigma_hard, a *penalty*::
+Users of today's bundle-adjustment libraries (Ceres, GTSAM; Triggs et al.
+2000) often write the same condition as one more observation with a tiny
+standard deviation sigma_hard, a *penalty*::
 
     (N + C^T W_1 C / sigma_hard^2) dx = b - C^T W_1 w / sigma_hard^2,
 
