@@ -111,12 +111,24 @@ def circle(rng, n):
     return points, np.array([*centre, radius]), _unit(radial[-1] + e3)
 
 
+def cylinder(rng, n):
+    """A cylinder (not in the paper): axis point a with a.d = 0, unit direction d, radius r."""
+    e1, e2, d = _frame(rng)
+    a = rng.uniform(-5, 5, 3)
+    a -= (a @ d) * d
+    radius = rng.uniform(3, 8)
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False) + rng.uniform(0, 0.5, n)
+    radial = np.outer(np.cos(t), e1) + np.outer(np.sin(t), e2)
+    points = a + np.outer(_spread(rng, n), d) + radius * radial
+    return points, np.r_[a, d, radius], radial[-1]               # off radially: breaks the condition
+
+
 GEOMETRY = {
     "vertical_plane": vertical_plane, "horizontal_plane": horizontal_plane,
     "general_plane": general_plane, "vertical_line": vertical_line,
     "horizontal_line_level": horizontal_line, "horizontal_line_plan": horizontal_line,
     "general_line": general_line, "sphere": sphere, "sphere_five_points": sphere,
-    "circle_point": circle, "circle_plane": circle,
+    "circle_point": circle, "circle_plane": circle, "cylinder": cylinder,
 }
 EXPECTED = {   # independent conditions from n points, as the paper (corrected) states them
     "vertical_plane": lambda n: n - 2, "horizontal_plane": lambda n: n - 1,
@@ -124,7 +136,7 @@ EXPECTED = {   # independent conditions from n points, as the paper (corrected) 
     "horizontal_line_level": lambda n: n - 1, "horizontal_line_plan": lambda n: n - 2,
     "general_line": lambda n: 2 * (n - 2), "sphere": lambda n: n,
     "sphere_five_points": lambda n: n - 4, "circle_point": lambda n: n,
-    "circle_plane": lambda n: n - 2,
+    "circle_plane": lambda n: n - 2, "cylinder": lambda n: n,
 }
 CONSTRAINTS = [c.name for c in CATALOGUE if c.kind in ("constraint", "shape")
                and any(b.role == "object_point" for b in c.blocks)]
@@ -227,6 +239,16 @@ def test_sphere_net_conditions(n, rng):
     assert rank(J) == n
     assert rank(J[:, -4:]) == 4
     assert net_rank(J, 4) == n - 4 == entry("sphere").net(n)
+
+
+@pytest.mark.parametrize("n", range(6, 10))
+def test_cylinder_net_conditions(n, rng):
+    """Seven shape parameters, of which the points see five (a slides along the axis, |d| scales F alone):
+    n - 5 net conditions on the points; five points determine a cylinder."""
+    points, shape, _ = cylinder(rng, n)
+    _, J = item_system("cylinder", points, shape)
+    assert rank(J[:, -7:]) == 5
+    assert net_rank(J, 7) == n - 5 == entry("cylinder").net(n)
 
 
 def circle_system(points, shape, printed=False):
