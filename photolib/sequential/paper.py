@@ -33,6 +33,11 @@ PAPER_CLAIMS = {
     "known_shape_without_dimensions": "shapes alone determine no parameter",
     "known_shape_with_dimensions": "a shape of known dimensions determines the scale",
     "known_circle_with_radius": "a shape of known dimensions determines the scale",
+    "vertical_plane_and_horizontal_line": "a horizontal line or a vertical plane gives no valuable information "
+                                          "unless more than one (line or plane) are given",
+    "vertical_plane_containing_horizontal_line": "(not in the paper) the plane fixes the tilt about the line",
+    "vertical_plane_perpendicular_to_horizontal_line": "the condition of a horizontal line is equivalent to "
+                                                       "that of a vertical plane (here: the same tilt twice)",
 }
 
 

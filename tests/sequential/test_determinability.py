@@ -40,6 +40,9 @@ EXPECTED = {
     "known_circle_with_radius": (1, ["s"]),
     "horizontal_plane_and_vertical_plane": (2, LEVEL),
     "horizontal_plane_and_plane_parallel_to_XZ": (3, ["omega", "phi", "kappa"]),
+    "vertical_plane_and_horizontal_line": (2, LEVEL),
+    "vertical_plane_containing_horizontal_line": (2, LEVEL),
+    "vertical_plane_perpendicular_to_horizontal_line": (1, ["phi"]),    # the same tilt twice
     "base_and_angle_along_Y_apex_origin": (7, list(PARAMETERS)),
     "one_full_control_point": (3, ["Cx", "Cy", "Cz"]),
     "two_full_control_points": (6, ["s", "Cx", "Cy", "Cz"]),
@@ -102,6 +105,47 @@ def test_one_vertical_plane_fixes_the_rotation_about_its_horizontal_trace():
         coeffs = np.linalg.lstsq(free_rotations, axis, rcond=None)[0]
         assert np.allclose(free_rotations @ coeffs, axis, atol=1e-9)
     assert 0.0 < d.fixed_fraction[1] < 1.0 and 0.0 < d.fixed_fraction[2] < 1.0 and d.fixed_fraction[3] < 1e-12
+
+
+def _tilt_axis(d):
+    """The unit rotation axis (object frame) of a rank-1 analysis's one fixed direction."""
+    assert d.rank == 1
+    v = np.linalg.svd(d.jacobian)[2][0]
+    assert np.allclose(v[[0, 4, 5, 6]], 0.0, atol=1e-9)      # a pure rotation: no scale, no translation
+    return v[1:4] / np.linalg.norm(v[1:4])
+
+
+@pytest.mark.parametrize("case", ["one_vertical_plane", "one_horizontal_line"])
+def test_a_single_vertical_plane_or_horizontal_line_fixes_one_tilt(case):
+    # the paper: "no valuable information unless more than one (line or plane) are given"; alone, each
+    # fixes exactly one rotation, and its axis is horizontal: a tilt, never the azimuth
+    d, _ = paper.analyse_case(case, 0)
+    axis = _tilt_axis(d)
+    assert abs(axis[2]) < 1e-9 and d.fixed_fraction[3] < 1e-12
+
+
+def test_a_vertical_plane_and_a_horizontal_line_level_unless_perpendicular():
+    plane, m = paper.analyse_case("one_vertical_plane", 0)
+    line, _ = paper.analyse_case("one_horizontal_line", 0)
+    a, b = _tilt_axis(plane), _tilt_axis(line)
+    assert abs(a @ b) < 0.99                                 # two different horizontal tilt axes ...
+    both, _ = paper.analyse_case("vertical_plane_and_horizontal_line", 0)
+    assert both.rank == 2 and both.determined == LEVEL       # ... level the model
+    # the plane perpendicular to the line fixes the very tilt the line fixes: nothing is added
+    perp, _ = paper.analyse_case("vertical_plane_perpendicular_to_horizontal_line", 0)
+    assert perp.rank == 1 and perp.determined == ["phi"]
+    assert abs(abs(_tilt_axis(perp) @ b) - 1.0) < 1e-9
+    # the plane containing the line fixes the rotation about the line, the one the line leaves free
+    containing, _ = paper.analyse_case("vertical_plane_containing_horizontal_line", 0)
+    assert containing.rank == 2 and containing.determined == LEVEL
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_plane_and_line_pairs_do_not_depend_on_the_seed(seed):
+    for case in ("vertical_plane_and_horizontal_line", "vertical_plane_perpendicular_to_horizontal_line",
+                 "two_nonparallel_vertical_planes", "two_nonparallel_horizontal_lines"):
+        d, _ = paper.analyse_case(case, seed)
+        assert (d.rank, d.determined) == EXPECTED[case], case
 
 
 def test_free_directions_are_symmetries_of_the_control():
