@@ -116,3 +116,14 @@ def test_bad_input_is_named(network):
         penalty.penalty_normal(network["system"], 0.0)
     with pytest.raises(ValueError, match="finite, positive biases"):
         penalty.loglog_slope([1e-3, 1e-4], [1e-6, np.nan])
+
+
+def test_the_other_instances_of_the_conditions_term_stay_observations(network):
+    """A second observed point-point distance (the same generated term as the gnomon's) stays in N."""
+    m, base, gnomon = network["mission"], network["base"], network["gnomon"]
+    other = replace(gnomon, points=(m.point_ids[0], m.point_ids[1]), value=float(np.linalg.norm(
+        network["at"]["points"][m.point_ids[0]] - network["at"]["points"][m.point_ids[1]])), name="tape")
+    with_other = penalty.hard_condition_system(
+        Bundle.from_mission(m, control=[base, gnomon, other], approximations=network["at"]), gnomon.name, "P1")
+    assert np.trace(with_other.normal) > np.trace(network["system"].normal) * (1 + 1e-9)
+    assert len(with_other.condition) == 1
