@@ -18,6 +18,7 @@ from photolib.model.rotation import (rotation_about_line, rotation_kappa, rotati
                                      rotation_phi)
 from photolib.symbolic import CATALOGUE, entry
 from photolib.symbolic import lines as symbolic_lines
+from photolib.symbolic.instances import spread, unit
 
 ROUND_OFF = 1e-9        # true geometry: |F| <= ROUND_OFF * (size of F's terms)
 CLEARLY = 1e-4          # perturbed geometry: max |F| >= CLEARLY * (size of F's terms)
@@ -27,116 +28,33 @@ POINT_ROLES = ("object_point", "model_point", "camera_station")
 
 
 # --------------------------------------------------------------------------
-# true geometry: (points (n, 3), shape parameters or None, off-geometry direction)
+# true geometry: each constraint's own (Condition.true_geometry in photolib/symbolic/),
+# (points (n, 3), shape parameters or None, off-geometry direction)
 # --------------------------------------------------------------------------
-
-def _unit(v):
-    return v / np.linalg.norm(v)
-
-
-def _frame(rng):
-    """Two orthonormal vectors e1, e2 and their normal e3, in general position."""
-    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
-    return q[:, 0], q[:, 1], q[:, 2]
-
-
-def _spread(rng, n):
-    """n well-separated parameters in [-5, 5] (no two points nearly coincide)."""
-    return np.linspace(-5, 5, n) + rng.uniform(-0.5, 0.5, n)
-
-
-def vertical_plane(rng, n):
-    beta = rng.uniform(-np.pi, np.pi)
-    trace = np.array([np.cos(beta), np.sin(beta), 0.0])
-    base = rng.uniform(-10, 10, 3)
-    points = base + np.outer(_spread(rng, n), trace) + np.outer(rng.uniform(-5, 5, n), [0, 0, 1])
-    return points, None, np.array([-trace[1], trace[0], 0.0])
-
-
-def horizontal_plane(rng, n):
-    points = np.column_stack([rng.uniform(-10, 10, (n, 2)), np.full(n, rng.uniform(-5, 5))])
-    return points, None, np.array([0.0, 0.0, 1.0])
-
-
-def general_plane(rng, n):
-    e1, e2, e3 = _frame(rng)
-    base = rng.uniform(-10, 10, 3)
-    points = base + np.outer(_spread(rng, n), e1) + np.outer(rng.uniform(-5, 5, n), e2)
-    return points, None, e3
-
-
-def vertical_line(rng, n):
-    base = rng.uniform(-10, 10, 3)
-    points = base + np.outer(_spread(rng, n), [0, 0, 1])
-    return points, None, _unit(np.array([1.0, rng.uniform(-1, 1), 0.0]))
-
-
-def horizontal_line(rng, n):
-    beta = rng.uniform(-np.pi, np.pi)
-    direction = np.array([np.cos(beta), np.sin(beta), 0.0])
-    points = rng.uniform(-10, 10, 3) + np.outer(_spread(rng, n), direction)
-    # off the line in plan and in height: breaks Eq. (41) and Eq. (42)
-    return points, None, _unit(np.array([-direction[1], direction[0], 1.0]))
-
-
-def general_line(rng, n, direction=None):
-    direction = _unit(rng.normal(size=3) if direction is None else np.asarray(direction, float))
-    points = rng.uniform(-10, 10, 3) + np.outer(_spread(rng, n), direction)
-    return points, None, _unit(np.cross(direction, rng.normal(size=3)))
-
 
 def line_parallel_to_YZ(rng, n):
     """A general line with X_2 = X_1: parallel to the YZ-plane."""
-    return general_line(rng, n, direction=[0.0, rng.uniform(0.5, 1), rng.uniform(0.5, 1)])
+    return symbolic_lines.on_general_line(rng, n, direction=[0.0, rng.uniform(0.5, 1), rng.uniform(0.5, 1)])
 
 
-def sphere(rng, n):
-    centre = rng.uniform(-5, 5, 3)
-    radius = rng.uniform(3, 8)
-    directions = rng.normal(size=(n, 3))
-    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    points = centre + radius * directions
-    d = radius**2 - centre @ centre
-    return points, np.array([*centre, d]), directions[-1]
+def geometry(name):
+    return entry(name).true_geometry
 
 
-def circle(rng, n):
-    e1, e2, e3 = _frame(rng)
-    centre = rng.uniform(-5, 5, 3)
-    radius = rng.uniform(3, 8)
-    t = np.linspace(0, 2 * np.pi, n, endpoint=False) + rng.uniform(0, 0.5, n)
-    radial = np.outer(np.cos(t), e1) + np.outer(np.sin(t), e2)
-    points = centre + radius * radial
-    # out of the circle's plane and radially: breaks Eq. (53) and Eq. (54)
-    return points, np.array([*centre, radius]), _unit(radial[-1] + e3)
+vertical_plane, horizontal_plane, vertical_line, horizontal_line, general_line, sphere, circle, cylinder = (
+    geometry(name) for name in ("vertical_plane", "horizontal_plane", "vertical_line", "horizontal_line_level",
+                                "general_line", "sphere", "circle_point", "cylinder"))
 
 
-def cylinder(rng, n):
-    """A cylinder (not in the paper): axis point a with a.d = 0, unit direction d, radius r."""
-    e1, e2, d = _frame(rng)
-    a = rng.uniform(-5, 5, 3)
-    a -= (a @ d) * d
-    radius = rng.uniform(3, 8)
-    t = np.linspace(0, 2 * np.pi, n, endpoint=False) + rng.uniform(0, 0.5, n)
-    radial = np.outer(np.cos(t), e1) + np.outer(np.sin(t), e2)
-    points = a + np.outer(_spread(rng, n), d) + radius * radial
-    return points, np.r_[a, d, radius], radial[-1]               # off radially: breaks the condition
-
-
-GEOMETRY = {
-    "vertical_plane": vertical_plane, "horizontal_plane": horizontal_plane,
-    "general_plane": general_plane, "vertical_line": vertical_line,
-    "horizontal_line_level": horizontal_line, "horizontal_line_plan": horizontal_line,
-    "general_line": general_line, "sphere": sphere, "sphere_five_points": sphere,
-    "circle_point": circle, "circle_plane": circle, "cylinder": cylinder,
-}
-EXPECTED = {   # independent conditions from n points, as the paper (corrected) states them
+# independent conditions from n points, as the paper (corrected) states them: a second statement of
+# Condition.independent for the paper's entries (a new entry, not in the paper, has only its own)
+PAPER_COUNTS = {
     "vertical_plane": lambda n: n - 2, "horizontal_plane": lambda n: n - 1,
     "general_plane": lambda n: n - 3, "vertical_line": lambda n: 2 * (n - 1),
     "horizontal_line_level": lambda n: n - 1, "horizontal_line_plan": lambda n: n - 2,
     "general_line": lambda n: 2 * (n - 2), "sphere": lambda n: n,
     "sphere_five_points": lambda n: n - 4, "circle_point": lambda n: n,
-    "circle_plane": lambda n: n - 2, "cylinder": lambda n: n,
+    "circle_plane": lambda n: n - 2,
 }
 CONSTRAINTS = [c.name for c in CATALOGUE if c.kind in ("constraint", "shape")
                and any(b.role == "object_point" for b in c.blocks)]
@@ -202,14 +120,14 @@ def net_rank(jacobian, n_shape):
 # --------------------------------------------------------------------------
 
 def test_every_constraint_has_a_true_geometry():
-    missing = sorted(set(CONSTRAINTS) - (set(GEOMETRY) & set(EXPECTED)))
-    assert not missing, f"add a true geometry and count to tests/test_constraints.py for {missing}"
-    assert set(EXPECTED) <= set(CONSTRAINTS)
+    missing = [name for name in CONSTRAINTS if not callable(entry(name).true_geometry)]
+    assert not missing, f"give these catalogue entries a true_geometry in photolib/symbolic/: {missing}"
+    assert set(PAPER_COUNTS) <= set(CONSTRAINTS)
 
 
 @pytest.mark.parametrize("name, n", CASES)
 def test_true_geometry_satisfies(name, n, rng):
-    points, shape, _ = GEOMETRY[name](rng, n)
+    points, shape, _ = geometry(name)(rng, n)
     F, J = item_system(name, points, shape)
     assert np.max(np.abs(F)) <= ROUND_OFF * terms_size(J, points, shape), F
 
@@ -217,7 +135,7 @@ def test_true_geometry_satisfies(name, n, rng):
 @pytest.mark.parametrize("moved", ["first", "last"])
 @pytest.mark.parametrize("name, n", CASES)
 def test_perturbed_geometry_violates(name, n, moved, rng):
-    points, shape, off = GEOMETRY[name](rng, n)
+    points, shape, off = geometry(name)(rng, n)
     k = 0 if moved == "first" else n - 1
     points[k] += OFFSET * off
     F, J = item_system(name, points, shape)
@@ -226,9 +144,9 @@ def test_perturbed_geometry_violates(name, n, moved, rng):
 
 @pytest.mark.parametrize("name, n", CASES)
 def test_jacobian_rank_is_the_independent_count(name, n, rng):
-    points, shape, _ = GEOMETRY[name](rng, n)
+    points, shape, _ = geometry(name)(rng, n)
     _, J = item_system(name, points, shape)
-    assert rank(J) == entry(name).independent(n) == EXPECTED[name](n)
+    assert rank(J) == entry(name).independent(n) == PAPER_COUNTS.get(name, entry(name).independent)(n)
 
 
 @pytest.mark.parametrize("n", range(5, 9))
@@ -282,8 +200,8 @@ def test_circle_printed_set_misses_a_point_off_the_plane(rng):
     """Point 4 on the circle's sphere but off its plane: the printed set is satisfied."""
     points, shape, _ = circle(rng, 5)
     centre, radius = shape[:3], shape[3]
-    normal = _unit(np.cross(points[0] - centre, points[1] - centre))
-    radial = _unit(points[3] - centre)
+    normal = unit(np.cross(points[0] - centre, points[1] - centre))
+    radial = unit(points[3] - centre)
     points[3] = centre + radius * (np.cos(0.3) * radial + np.sin(0.3) * normal)
     F_printed, J = circle_system(points, shape, printed=True)
     F_corrected, _ = circle_system(points, shape)
@@ -360,7 +278,7 @@ def test_printed_eq45_loses_rank_on_a_line_parallel_to_YZ(n, rng):
 def test_printed_eq45_lets_a_point_slide_off_a_YZ_line(rng):
     """On a line with X_2 = X_1, point i moved within the plane X = X_1 satisfies Eq. (45)."""
     points, _, _ = line_parallel_to_YZ(rng, 4)
-    direction = _unit(points[1] - points[0])
+    direction = unit(points[1] - points[0])
     points[3] += OFFSET * np.cross([1.0, 0.0, 0.0], direction)     # stays at X = X_1
     F_printed, J = printed_eq45_system(points)
     F_corrected, _ = item_system("general_line", points)
@@ -459,7 +377,7 @@ def case_vertical_plane_trace(rng, n):
     """Eq. (5)-(12): after x' = R(alpha, beta) x the plane is vertical with trace azimuth beta."""
     alpha, beta = rng.uniform(-1, 1), rng.uniform(-np.pi, np.pi)
     trace = np.array([np.cos(beta), np.sin(beta), 0.0])
-    points = (rng.uniform(-10, 10, 3) + np.outer(_spread(rng, n), trace)
+    points = (rng.uniform(-10, 10, 3) + np.outer(spread(rng, n), trace)
               + np.outer(rng.uniform(-5, 5, n), [0, 0, 1]))
     R = rotation_about_line(trace, alpha)
     return to_model(points, R, rng.uniform(0.5, 2), rng.uniform(-10, 10, 3)), np.array([alpha, beta]), ()
@@ -467,14 +385,14 @@ def case_vertical_plane_trace(rng, n):
 
 def case_vertical_plane_parallel_XZ(rng, n):
     omega, kappa = rng.uniform(-1, 1, 2)
-    points = np.column_stack([_spread(rng, n), np.full(n, rng.uniform(-5, 5)), rng.uniform(-5, 5, n)])
+    points = np.column_stack([spread(rng, n), np.full(n, rng.uniform(-5, 5)), rng.uniform(-5, 5, n)])
     R = rotation_kappa(kappa) @ rotation_omega(omega)
     return to_model(points, R, rng.uniform(0.5, 2), rng.uniform(-10, 10, 3)), np.array([omega, kappa]), ()
 
 
 def case_vertical_plane_parallel_YZ(rng, n):
     phi, kappa = rng.uniform(-1, 1, 2)
-    points = np.column_stack([np.full(n, rng.uniform(-5, 5)), _spread(rng, n), rng.uniform(-5, 5, n)])
+    points = np.column_stack([np.full(n, rng.uniform(-5, 5)), spread(rng, n), rng.uniform(-5, 5, n)])
     R = rotation_kappa(kappa) @ rotation_phi(phi)
     return to_model(points, R, rng.uniform(0.5, 2), rng.uniform(-10, 10, 3)), np.array([phi, kappa]), ()
 
@@ -494,7 +412,7 @@ def case_horizontal_line_single_rotation(rng, n):
     """Eq. (22): one horizontal line of plan azimuth beta_0, tilted by tau about its normal."""
     tau, beta0 = rng.uniform(-1, 1), rng.uniform(-np.pi, np.pi)
     direction = np.array([np.cos(beta0), np.sin(beta0), 0.0])
-    points = rng.uniform(-10, 10, 3) + np.outer(_spread(rng, n), direction)
+    points = rng.uniform(-10, 10, 3) + np.outer(spread(rng, n), direction)
     R = rotation_about_line([-np.sin(beta0), np.cos(beta0), 0.0], tau)
     return to_model(points, R), np.array(tau), (beta0,)
 
@@ -503,7 +421,7 @@ def _azimuth(axis):
     """Eq. (23)-(24): levelled points of one side, along the Y- (or X-) axis after R_kappa."""
     def case(rng, n):
         kappa = rng.uniform(-np.pi, np.pi)
-        along, fixed = _spread(rng, n), np.full(n, rng.uniform(-5, 5))
+        along, fixed = spread(rng, n), np.full(n, rng.uniform(-5, 5))
         xy = [fixed, along] if axis == "Y" else [along, fixed]
         points = np.column_stack(xy + [np.full(n, rng.uniform(-5, 5))])
         model = to_model(points, rotation_kappa(kappa), rng.uniform(0.5, 2), rng.uniform(-10, 10, 3))

@@ -29,10 +29,12 @@ r = f (1 + k1 |p|^2 + k2 |p|^4) p in pixels, R the Rodrigues matrix of the angle
 same with R = R(dtheta) R0 (dtheta = 0 at linearization): the Rodrigues form has no
 derivative written without 0/0 at a = 0, the increment has one at every attitude.
 """
+import numpy as np
 import sympy as sp
 
 from .collinearity import Xc, Yc, Zc, attitude, attitude_matrix, exterior_increment, obj, photo
 from .core import Block, Condition, point
+from .instances import TINY, attitudes_at_gimbal_lock, collinearity_increment_args, random_attitudes
 
 f, x0, y0 = sp.symbols("f x_0 y_0", real=True)
 k1, k2, k3, p1, p2 = sp.symbols("k_1 k_2 k_3 p_1 p_2", real=True)
@@ -97,10 +99,56 @@ def _bal(R):
     return sp.Matrix(bal_image.symbols) - f * _radial(r2, k1, k2) * p
 
 
+# test data (photolib.symbolic.instances)
+
+def _camera_args(rng, n, name, attitude=None):
+    """Brown (mm), OpenCV (pixels) and BAL (pixels) cameras with points in front, distortion of a real lens."""
+    if name.startswith("bal"):
+        rotation = rng.uniform(-0.6, 0.6, (n, 3)) if attitude is None else TINY * rng.normal(size=(n, 3))
+        camera = np.column_stack([rotation, rng.uniform(-1, 1, (n, 2)), rng.uniform(-12, -6, n),
+                                  rng.uniform(300, 900, n), rng.uniform(-0.3, 0.3, n), rng.uniform(-0.1, 0.1, n)])
+        point = rng.uniform(-3, 3, (n, 3))
+        args = {"camera": camera, "object_point": point, "image_point": rng.uniform(-300, 300, (n, 2))}
+        if name.endswith("increment"):
+            args["attitude"] = random_attitudes(rng, n) if attitude is None else attitude
+        return args
+    args = collinearity_increment_args(rng, n, attitude)
+    if name == "brown_collinearity":     # f = 50 mm, photo radius ~15 mm: k1 r^2 ~ 1e-2
+        args["camera"] = np.column_stack([rng.uniform(45, 55, n), rng.uniform(-0.2, 0.2, (n, 2)),
+                                          rng.uniform(-5e-5, 5e-5, n), rng.uniform(-1e-7, 1e-7, n),
+                                          rng.uniform(-1e-10, 1e-10, n), rng.uniform(-1e-5, 1e-5, (n, 2))])
+        args["photo_coordinates"] = rng.uniform(-15, 15, (n, 2))
+    else:                                # fx, fy ~ 1500 px, principal point near (960, 540)
+        args["camera"] = np.column_stack([rng.uniform(1400, 1600, (n, 2)), rng.uniform(900, 1000, n),
+                                          rng.uniform(500, 580, n), rng.uniform(-0.2, 0.2, n),
+                                          rng.uniform(-0.05, 0.05, n), rng.uniform(-1e-3, 1e-3, (n, 2)),
+                                          rng.uniform(-0.01, 0.01, n)])
+        args["pixel_coordinates"] = rng.uniform(0, 1900, (n, 2))
+    return args
+
+
+def _in_front(name):
+    def modify(a, rng, n):
+        a.update(_camera_args(rng, n, name))
+    return modify
+
+
+def _at_gimbal_lock(name):
+    """R0 exactly at phi = pi/2, increments 1e-3 (BAL's angle-axis: |a| 1e-3, near its 0/0)."""
+    def modify(a, rng, n):
+        a.update(_camera_args(rng, n, name, attitudes_at_gimbal_lock(rng, n)))
+        if "exterior_orientation" in a:
+            a["exterior_orientation"][:, :3] = TINY * rng.normal(size=(n, 3))
+    return modify
+
+
+# the conditions
+
 def _condition(name, title, blocks, expression, doc):
     return Condition(eq="26", name=name, family="cameras", kind="observed", title=title,
                      blocks=blocks, expression=expression, count="2 per observed image point",
-                     independent=lambda n: 2 * n, min_points=1, shared=1, repeat=False, doc=doc)
+                     independent=lambda n: 2 * n, min_points=1, shared=1, repeat=False, doc=doc,
+                     well_conditioned=_in_front(name), near_degenerate=_at_gimbal_lock(name))
 
 
 CONDITIONS = [

@@ -1,7 +1,9 @@
 """Collinearity, Eq. (26): the backbone of the simultaneous system."""
+import numpy as np
 import sympy as sp
 
 from .core import Block, Condition, point
+from .instances import TINY, attitudes_at_gimbal_lock, collinearity_args, collinearity_increment_args, near
 from .rotation import R_increment, R_opk
 
 omega, phi, kappa = sp.symbols("omega phi kappa", real=True)
@@ -32,10 +34,33 @@ def _photo_coordinates(M):
     return sp.Matrix([x - x0 + f * U / W, y - y0 + f * V / W])
 
 
+# test data (photolib.symbolic.instances)
+
+def _in_front(a, rng, n):
+    a.update(collinearity_args(rng, n))
+
+
+def _at_gimbal_lock(a, rng, n):
+    a.update(collinearity_args(rng, n, phi=near(n, np.pi / 2)))
+
+
+def _in_front_of_any_attitude(a, rng, n):
+    a.update(collinearity_increment_args(rng, n))
+
+
+def _increment_at_gimbal_lock(a, rng, n):
+    """R0 exactly at phi = pi/2 (where Eq. (26) in omega, phi, kappa is singular), increments 1e-3."""
+    a.update(collinearity_increment_args(rng, n, attitudes_at_gimbal_lock(rng, n)))
+    a["exterior_orientation"][:, :3] = TINY * rng.normal(size=(n, 3))
+
+
+# the conditions
+
 def _collinearity():
     F = _photo_coordinates(R_opk(omega, phi, kappa))
     return Condition(
         eq="26", name="collinearity", family="collinearity", kind="observed",
+        well_conditioned=_in_front, near_degenerate=_at_gimbal_lock,
         title="collinearity of camera station, object point and image point",
         blocks=[exterior, obj, photo, interior], expression=F,
         count="2 per observed image point", independent=lambda n: 2 * n,
@@ -49,6 +74,7 @@ def _collinearity():
 def _collinearity_increment():
     return Condition(
         eq="26", name="collinearity_increment", family="collinearity", kind="observed",
+        well_conditioned=_in_front_of_any_attitude, near_degenerate=_increment_at_gimbal_lock,
         title="collinearity with the photo attitude as a local increment (any attitude)",
         blocks=[exterior_increment, obj, photo, interior, attitude], expression=_photo_coordinates(attitude_matrix()),
         count="2 per observed image point", independent=lambda n: 2 * n,

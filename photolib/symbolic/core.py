@@ -10,6 +10,12 @@ blocks for many instances at once.
 Instance pattern: the first ``shared`` point blocks are the item's first
 points (1, 2, ...); when ``repeat`` is true one instance is written for
 every further point i, so n points give ``n - shared`` instances.
+
+Each entry also carries its test data (:mod:`photolib.symbolic.instances`):
+``near_degenerate`` instances for every entry, ``well_conditioned`` ones where
+the block defaults do not fit, and a ``true_geometry`` for every constraint on
+object points.  The catalogue-wide tests read them here, so a new entry brings
+its own.
 """
 from dataclasses import dataclass, field
 
@@ -67,6 +73,10 @@ class Condition:
     printed: str = ""             # the printed form, LaTeX, where it differs
     note: str = ""                # why the code departs from the print
     net: object = None            # n -> net conditions on the points (shapes)
+    # test data (photolib.symbolic.instances): (args, rng, n) -> None, changing the instances in place
+    near_degenerate: object = None    # nearly coincident points, angles 1e-3 from singular, ...
+    well_conditioned: object = None   # where the block defaults are no generic instance
+    true_geometry: object = None      # (rng, n) -> (points, shape or None, off direction): constraints
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self):

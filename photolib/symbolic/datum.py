@@ -11,10 +11,14 @@ Evaluated at the identity (s = 1, omega = phi = kappa = 0, C = 0), the
 Jacobians with respect to the orientation block are the columns of the
 datum matrix G (unknowns x 7).
 """
+import numpy as np
 import sympy as sp
+
+from photolib.model.rotation import rotation_opk
 
 from .collinearity import attitude, attitude_matrix, exterior_increment
 from .core import Block, Condition, point
+from .instances import TINY, near, nearly_observed, similarity_near_gimbal_lock
 from .rotation import R_opk
 from .shapes import circle, sphere
 from .similarity import Omega, Phi, Kappa, orientation, reduction, s, similar as _similar
@@ -26,6 +30,30 @@ exterior_observed = Block("exterior_observed", "observation",
                           sp.symbols("omega_o phi_o kappa_o X_co Y_co Z_co", real=True))
 object_point = point("object_point", "j")
 coordinates = Block("control_coordinates", "observation", sp.symbols("X_o Y_o Z_o", real=True))
+
+
+# test data (photolib.symbolic.instances)
+
+def _observed_near_gimbal_lock(a, rng, n):
+    """R0 with phi 1e-3 from pi/2 (omega and kappa nearly undefined), observed angles 1e-3 from R0's."""
+    opk = np.column_stack([rng.uniform(-3, 3, n), near(n, np.pi / 2), rng.uniform(-3, 3, n)])
+    a["attitude"] = np.array([rotation_opk(*e).reshape(9) for e in opk])
+    a["exterior_orientation"][:, :3] = 1e-4 * rng.normal(size=(n, 3))
+    a["exterior_observed"] = np.column_stack([opk, a["exterior_orientation"][:, 3:]]) + TINY * rng.normal(size=(n, 6))
+
+
+def _observed_angles_within_06(a, rng, n):
+    a["exterior_observed"][:, :3] = rng.uniform(-0.6, 0.6, (n, 3))
+
+
+def _increments_within_03(a, rng, n):      # keep R(dtheta) R0 R^T R0^T from gimbal lock
+    a["exterior_orientation"][:, :3] = rng.uniform(-0.3, 0.3, (n, 3))
+
+
+def _transformed_photo_near_gimbal_lock(a, rng, n):
+    """The transformed photo 1e-3 from phi' = pi/2."""
+    a["orientation"][:, 1:4] = 1e-4 * rng.normal(size=(n, 3))
+    a["exterior_orientation"][:, 1] = near(n, np.pi / 2)
 
 
 def _opk(M):
@@ -50,6 +78,7 @@ def _point_coordinates():
     F = sp.Matrix(object_point.symbols) - sp.Matrix(coordinates.symbols)
     return Condition(
         eq="1", name="point_coordinates", family="datum", kind="observed",
+        near_degenerate=nearly_observed("object_point", "control_coordinates"),
         title="observed coordinates of an object point (absolute control, approximate values)",
         blocks=[object_point, coordinates], expression=F,
         count="1 per known coordinate", independent=lambda n: 3, min_points=1, shared=1,
@@ -64,6 +93,7 @@ def _observed_exterior():
     F = sp.Matrix(exterior.symbols) - sp.Matrix(exterior_observed.symbols)
     return Condition(
         eq="26", name="observed_exterior", family="datum", kind="observed",
+        near_degenerate=nearly_observed("exterior_orientation", "exterior_observed"),
         title="observed (approximate) exterior orientation of a photo",
         blocks=[exterior, exterior_observed], expression=F,
         count="1 per observed parameter", independent=lambda n: 6, min_points=0,
@@ -79,6 +109,7 @@ def _observed_exterior_increment():
     F = sp.Matrix(angles + [exterior_increment.symbols[3 + c] - observed[3 + c] for c in range(3)])
     return Condition(
         eq="26", name="observed_exterior_increment", family="datum", kind="observed",
+        near_degenerate=_observed_near_gimbal_lock,
         title="observed (approximate) exterior orientation of a photo, attitude as a local increment",
         blocks=[exterior_increment, exterior_observed, attitude], expression=F,
         count="1 per observed parameter", independent=lambda n: 6, min_points=0,
@@ -98,6 +129,7 @@ def _observed_exterior_attitude():
     F = sp.Matrix(_opk(difference) + [exterior_increment.symbols[3 + c] - observed[3 + c] for c in range(3)])
     return Condition(
         eq="26", name="observed_exterior_attitude", family="datum", kind="observed",
+        near_degenerate=_observed_near_gimbal_lock,
         title="a photo's attitude held as a whole (exact), free of gimbal lock",
         blocks=[exterior_increment, exterior_observed, attitude], expression=F,
         count="3 for the attitude, 1 per held station coordinate", independent=lambda n: 6, min_points=0,
@@ -116,6 +148,7 @@ def _exterior_orientation_similarity():
     F = sp.Matrix(_opk(M) + list(_similar((Xc, Yc, Zc)))) - sp.Matrix(exterior_observed.symbols)
     return Condition(
         eq="1,26", name="exterior_orientation_similarity", family="datum", kind="sequential",
+        well_conditioned=_observed_angles_within_06, near_degenerate=_transformed_photo_near_gimbal_lock,
         title="a photo's exterior orientation under the similarity X' = s R (X - X_r) + X_r + C",
         blocks=[orientation, exterior, exterior_observed, reduction], expression=F,
         count="6 per photo", independent=lambda n: 6, min_points=0,
@@ -136,6 +169,7 @@ def _exterior_orientation_similarity_increment():
     F = sp.Matrix(_opk(increment) + list(_similar(exterior_increment.symbols[3:]))) - sp.Matrix(observed)
     return Condition(
         eq="1,26", name="exterior_orientation_similarity_increment", family="datum", kind="sequential",
+        well_conditioned=_increments_within_03, near_degenerate=_transformed_photo_near_gimbal_lock,
         title="a photo's attitude increment and camera station under the similarity of Eq. (1)",
         blocks=[orientation, exterior_increment, exterior_observed, reduction, attitude], expression=F,
         count="6 per photo", independent=lambda n: 6, min_points=0,
@@ -155,6 +189,7 @@ def _sphere_similarity():
     F = sp.Matrix(list(centre) + [r2 - centre.dot(centre)]) - sp.Matrix(observed.symbols)
     return Condition(
         eq="1,50", name="sphere_similarity", family="datum", kind="sequential",
+        near_degenerate=similarity_near_gimbal_lock,
         title="sphere parameters (a, b, c, d) under the similarity of Eq. (1)",
         blocks=[orientation, sphere, observed, reduction], expression=F,
         count="4 per sphere", independent=lambda n: 4, min_points=0,
@@ -169,6 +204,7 @@ def _circle_similarity():
     F = sp.Matrix(list(_similar((X0, Y0, Z0))) + [s * R]) - sp.Matrix(observed.symbols)
     return Condition(
         eq="1,53", name="circle_similarity", family="datum", kind="sequential",
+        near_degenerate=similarity_near_gimbal_lock,
         title="circle parameters (X0, Y0, Z0, R) under the similarity of Eq. (1)",
         blocks=[orientation, circle, observed, reduction], expression=F,
         count="4 per circle", independent=lambda n: 4, min_points=0,
@@ -181,6 +217,7 @@ def _point_similarity():
     F = _similar(object_point.symbols) - sp.Matrix(observed.symbols)
     return Condition(
         eq="1", name="point_similarity", family="datum", kind="sequential",
+        near_degenerate=similarity_near_gimbal_lock,
         title="an object point or camera station under the similarity of Eq. (1) about X_r",
         blocks=[orientation, object_point, observed, reduction], expression=F,
         count="3 per point", independent=lambda n: 3, min_points=1, shared=1,

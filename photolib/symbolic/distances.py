@@ -2,6 +2,15 @@
 import sympy as sp
 
 from .core import Block, Condition, point
+from .instances import TINY, nearly_coincident
+
+
+def _nearly_coincident(first, second, observation):
+    """near_degenerate: the two ends 1e-3 apart, the observed length 1e-3."""
+    def modify(a, rng, n):
+        a[second] = nearly_coincident(rng, a[first])
+        a[observation] = TINY * rng.uniform(0.5, 1.5, n)
+    return modify
 
 
 def _distance(eq, name, title, first, second, observed, symbol, doc):
@@ -13,7 +22,7 @@ def _distance(eq, name, title, first, second, observed, symbol, doc):
         eq=eq, name=name, family="distances", kind="observed", title=title,
         blocks=[first, second, observed], expression=F,
         count="1 per known distance", independent=lambda n: 1, min_points=2,
-        shared=2, doc=doc,
+        shared=2, doc=doc, near_degenerate=_nearly_coincident(first.name, second.name, observed.name),
     )
 
 

@@ -4,10 +4,14 @@ Model coordinates (x, y, z) of a relatively oriented model are the
 observations here; the unknowns are the absolute-orientation parameters
 that each case of the paper solves for.
 """
+import numpy as np
 import sympy as sp
+
+from photolib.model.rotation import rotation_opk
 
 from .collinearity import attitude
 from .core import Block, Condition, point
+from .instances import TINY, attitudes_at_gimbal_lock, near_orientation_angle, nearly_coincident
 from .rotation import R_increment, R_kappa, R_line, R_omega, R_opk, R_phi
 
 s, omega, phi, kappa = sp.symbols("s omega phi kappa", real=True)
@@ -19,6 +23,48 @@ model = point("model_point", "m", role="model_point")
 d1i = sp.Matrix(mi.symbols) - sp.Matrix(m1.symbols)
 
 
+# test data (photolib.symbolic.instances)
+
+def _increment_at_gimbal_lock(a, rng, n):
+    """R0 exactly at phi = pi/2 (where Eq. (1) in omega, phi, kappa is singular), increments 1e-3."""
+    a["attitude"] = attitudes_at_gimbal_lock(rng, n)
+    a["orientation"][:, 1:4] = TINY * rng.normal(size=(n, 3))
+
+
+def _level_increment_at_gimbal_lock(a, rng, n):
+    """R0 = R_phi R_omega exactly at phi = pi/2 (omega without effect there), increments 1e-3."""
+    a["attitude"] = np.array([rotation_opk(w, np.pi / 2, 0.0).reshape(9) for w in rng.uniform(-np.pi, np.pi, n)])
+    a["orientation"] = TINY * rng.normal(size=(n, 2))
+
+
+def _scale_from_a_short_side(a, rng, n):     # model length d = 1e-3
+    a["model_t"] = nearly_coincident(rng, a["model_r"])
+    a["known_distance"] = a["orientation"] * TINY
+
+
+def _trace_near_singular(a, rng, n):         # alpha 1e-3 from pi/2 (beta barely matters) or pi
+    a["orientation"] = a["orientation"].copy()
+    a["orientation"][:, 0] = np.where(np.arange(n) % 2, np.pi / 2 + TINY, np.pi - TINY)
+
+
+def _model_i_near_model_1(a, rng, n):
+    a["model_i"] = nearly_coincident(rng, a["model_1"])
+
+
+def _model_2_near_model_1(a, rng, n):
+    a["model_2"] = nearly_coincident(rng, a["model_1"])
+
+
+def _tau_near_0_or_pi(a, rng, n):
+    a["orientation"] = np.where(np.arange(n) % 2, TINY, np.pi - TINY)
+    _model_i_near_model_1(a, rng, n)
+
+
+def _azimuth_near_0_or_pi(a, rng, n):        # kappa 1e-3 from 0 and pi, side of length 1e-3
+    a["orientation"] = np.where(np.arange(n) % 2, TINY, np.pi - TINY)
+    a["leveled_i"] = nearly_coincident(rng, a["leveled_1"])
+
+
 def _angles(*symbols):
     return Block("orientation", "orientation", tuple(symbols))
 
@@ -28,6 +74,7 @@ def _absolute_control():
     F = s * R_opk(omega, phi, kappa) * sp.Matrix(model.symbols) + sp.Matrix([Cx, Cy, Cz]) - sp.Matrix(X.symbols)
     return Condition(
         eq="1", name="absolute_control", family="sequential", kind="sequential",
+        near_degenerate=near_orientation_angle(2, np.pi / 2),
         title="similarity transformation X = s R x + C of a model point",
         blocks=[_angles(s, omega, phi, kappa, Cx, Cy, Cz), model, X], expression=F,
         count="3 per full control point, 1 per known coordinate",
@@ -45,6 +92,7 @@ def _absolute_control_increment():
     F = s * R * sp.Matrix(model.symbols) + sp.Matrix([Cx, Cy, Cz]) - sp.Matrix(X.symbols)
     return Condition(
         eq="1", name="absolute_control_increment", family="sequential", kind="sequential",
+        near_degenerate=_increment_at_gimbal_lock,
         title="Eq. (1) with the rotation as a local increment R = R(dtheta) R0 (any attitude)",
         blocks=[_angles(s, d_omega, d_phi, d_kappa, Cx, Cy, Cz), model, X, attitude], expression=F,
         count="3 per full control point, 1 per known coordinate",
@@ -63,6 +111,7 @@ def _scale_from_distance():
     F = sp.Matrix([s - D.symbols[0] / sp.sqrt(diff.dot(diff))])
     return Condition(
         eq="2-4", name="scale_from_distance", family="sequential", kind="sequential",
+        near_degenerate=_scale_from_a_short_side,
         title="scale s from a known distance D and its model length d",
         blocks=[_angles(s), mr, mt, D], expression=F,
         count="1 per known distance", independent=lambda n: 1, min_points=2, shared=2,
@@ -78,6 +127,7 @@ def _vertical_plane_trace():
     F = sp.Matrix([sp.simplify(xp[1] * sp.cos(beta) - xp[0] * sp.sin(beta))])
     return Condition(
         eq="5-12", name="vertical_plane_trace", family="sequential", kind="sequential",
+        near_degenerate=_trace_near_singular,
         title="one vertical plane: rotation alpha about its trace at azimuth beta",
         blocks=[_angles(alpha, beta), m1, mi], expression=F,
         count="n - 1 for n >= 3 points; unknowns alpha, beta",
@@ -88,7 +138,12 @@ def _vertical_plane_trace():
         printed=(r"R_{31} = \lambda\gamma(1 - \cos\alpha) + \mu \sin\alpha"),
         note=("Eq. (5) prints element (3, 1) as lambda gamma (1 - cos alpha) + mu sin alpha; "
               "the rotation about a directed line needs - mu sin alpha (the printed matrix "
-              "is not orthogonal). Eq. (8) and (12) are consistent with the corrected sign."),
+              "is not orthogonal). Eq. (8) and (12) are consistent with the corrected sign. "
+              "The slip is in row 3 only; Eq. (12) uses rows 1 and 2 of Eq. (8) (x', y'), so "
+              "this generated Eq. (12) cannot see it. It matters when the printed R is applied "
+              "to the model: distances change (chapter 11's example, alpha = -0.39, beta = -0.12: "
+              "by up to 5 %, photolib.sequential.paper.printed_eq5_distance_change; the bound "
+              "grows with sin(alpha) sin(beta))."),
     )
 
 
@@ -101,6 +156,7 @@ def _vertical_plane_parallel(eq, name, axis):
         F, angles, row = sp.Matrix([(R * d1i)[0]]), _angles(phi, kappa), "x'"
     return Condition(
         eq=eq, name=name, family="sequential", kind="sequential",
+        near_degenerate=near_orientation_angle(0, np.pi / 2),
         title=f"vertical plane parallel to the {axis}-plane: {row} constant",
         blocks=[angles, m1, mi], expression=F,
         count=f"n - 1 for n >= 3 points; unknowns {', '.join(map(str, angles.symbols))}",
@@ -118,7 +174,7 @@ def _vertical_plane_parallel(eq, name, axis):
     )
 
 
-def _level(eq, name, title, rows, blocks, count, independent, min_points, shared, doc):
+def _level(eq, name, title, rows, blocks, count, independent, min_points, shared, doc, near_degenerate):
     """The levelling condition in (omega, phi), R = R_phi R_omega, and its local increment form."""
     R = R_phi(phi) * R_omega(omega)
     d_omega, d_phi = sp.symbols("d_omega d_phi", real=True)
@@ -127,11 +183,12 @@ def _level(eq, name, title, rows, blocks, count, independent, min_points, shared
         eq=eq, name=name, family="sequential", kind="sequential", title=title,
         blocks=[_angles(omega, phi), *blocks], expression=rows(R),
         count=count, independent=independent, min_points=min_points,
-        shared=shared, repeat=True, doc=doc), Condition(
+        shared=shared, repeat=True, doc=doc, near_degenerate=near_degenerate), Condition(
         eq=eq, name=f"{name}_increment", family="sequential", kind="sequential",
         title=f"{title}, as a local increment about R0 (any attitude)",
         blocks=[_angles(d_omega, d_phi), *blocks, attitude], expression=rows(increment),
         count=count, independent=independent, min_points=min_points, shared=shared, repeat=True,
+        near_degenerate=_level_increment_at_gimbal_lock,
         doc=(f"{name} with R = R_phi(d_phi) R_omega(d_omega) R0, R0 = R_phi(phi) R_omega(omega) the current "
              "levelling (r_11 .. r_33 row by row), linearized at d_omega = d_phi = 0: the rotations about "
              "the object X and Y axes move the vertical at every attitude, where omega has no effect "
@@ -150,7 +207,8 @@ def _vertical_planes_level():
                   rows, [m1, m2, mi], "n_k - 2 per plane with n_k >= 3 points; needs two non-parallel planes",
                   lambda n: n - 2, 3, 2,
                   "Eq. (16): (x'i - x'2)(y'i - y'1) - (x'i - x'1)(y'i - y'2) = 0, "
-                  "x', y' by rows r1, r2 of R = R_phi R_omega, Eq. (15), (17).")
+                  "x', y' by rows r1, r2 of R = R_phi R_omega, Eq. (15), (17).",
+                  near_orientation_angle(1, np.pi / 2, _model_2_near_model_1))
 
 
 def _horizontal_plane_level():
@@ -158,14 +216,16 @@ def _horizontal_plane_level():
                   lambda R: sp.Matrix([(R * d1i)[2]]), [m1, mi], "n - 1 per plane, n >= 3 points",
                   lambda n: n - 1, 3, 1,
                   "Eq. (18): z'i - z'1 = 0 with z' = r3 (x, y, z), Eq. (19); point 1 is the "
-                  "first point of each plane.")
+                  "first point of each plane.",
+                  near_orientation_angle(1, np.pi / 2, near_orientation_angle(0, np.pi)))
 
 
 def _vertical_line_level():
     return _level("20-21", "vertical_line_level", "vertical line(s): omega and phi",
                   lambda R: sp.Matrix([(R * d1i)[0], (R * d1i)[1]]), [m1, mi],
                   "2(n - 1) per line, n >= 2 points", lambda n: 2 * (n - 1), 2, 1,
-                  "Eq. (21): x'i - x'1 = 0, y'i - y'1 = 0 with x', y' of Eq. (17).")
+                  "Eq. (21): x'i - x'1 = 0, y'i - y'1 = 0 with x', y' of Eq. (17).",
+                  near_orientation_angle(1, np.pi / 2, _model_i_near_model_1))
 
 
 def _horizontal_lines_level():
@@ -174,7 +234,8 @@ def _horizontal_lines_level():
                   "n - 1 per line, n >= 2 points; needs two non-parallel lines",
                   lambda n: n - 1, 2, 1,
                   "Eq. (22) with R = R_phi R_omega, Eq. (15): z'i - z'1 = 0 for the points of "
-                  "each line, each line with its own point 1.")
+                  "each line, each line with its own point 1.",
+                  near_orientation_angle(1, np.pi / 2))
 
 
 def _horizontal_line_single_rotation():
@@ -183,6 +244,7 @@ def _horizontal_line_single_rotation():
     R = R_line(-sp.sin(b0), sp.cos(b0), 0, tau)
     return Condition(
         eq="22", name="horizontal_line_single_rotation", family="sequential", kind="sequential",
+        near_degenerate=_tau_near_0_or_pi,
         title="one horizontal line: single rotation tau about the horizontal normal of its plan",
         blocks=[_angles(tau), m1, mi, beta0], expression=sp.Matrix([(R * d1i)[2]]),
         count="n - 1 for n >= 2 points; unknown tau", independent=lambda n: n - 1,
@@ -201,6 +263,7 @@ def _azimuth(axis):
     other = "X" if axis == "Y" else "Y"
     return Condition(
         eq="23-25", name=f"azimuth_side_along_{axis}", family="sequential", kind="sequential",
+        near_degenerate=_azimuth_near_0_or_pi,
         title=f"azimuth kappa: one side of a horizontal angle along the {axis}-axis",
         blocks=[_angles(kappa), leveled1, leveledi], expression=F,
         count="n - 1 for n >= 2 points on the side; unknown kappa",
@@ -210,6 +273,10 @@ def _azimuth(axis):
              + ("tan(kappa) = -(x'2 - x'1)/(y'2 - y'1)." if axis == "Y" else
                 "tan(kappa) = (y'2 - y'1)/(x'2 - x'1) (derived; the paper prints only the Y case).")
              + " kappa and kappa + pi both satisfy it; the direction of the side decides."),
+        note=("Departure from the print: Eq. (25) gives tan(kappa), which has two roots, kappa "
+              "and kappa + pi (the side along +" + axis + " or along -" + axis + "); the paper "
+              "does not choose. photolib takes the root that turns the side from the apex "
+              "(point 1) to point 2 onto the +" + axis + " axis."),
     )
 
 

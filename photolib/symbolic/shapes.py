@@ -1,7 +1,9 @@
 """Known shapes without distinct points: sphere and circle, Eq. (50)-(54); the cylinder (not in the paper)."""
+import numpy as np
 import sympy as sp
 
 from .core import Block, Condition, point
+from .instances import TINY, frame, nearly_coincident, on_circle, similarity_near_gimbal_lock, spread, unit, unit_vectors
 from .similarity import orientation, reduction, rotated, s, similar
 
 pj = point("point_j", "j")
@@ -12,11 +14,70 @@ sphere = Block("sphere", "shape", (a, b, c, d))
 circle = Block("circle", "shape", (X0, Y0, Z0, R))
 
 
+# test data (photolib.symbolic.instances)
+
+def _small_sphere(a, rng, n):                # radius 1e-3
+    a["sphere"][:, 3] = TINY**2 - np.sum(a["sphere"][:, :3] ** 2, axis=1)
+
+
+def _near_the_centre_of_a_small_sphere(a, rng, n):
+    _small_sphere(a, rng, n)
+    a["point_j"] = nearly_coincident(rng, a["sphere"][:, :3])
+
+
+def _points_1_to_4_nearly_coplanar(a, rng, n):
+    for k in "1234":
+        a[f"point_{k}"][:, 2] = 0.5 + TINY * rng.normal(size=n)
+
+
+def _near_the_centre_of_a_small_circle(a, rng, n):
+    a["circle"][:, 3] = TINY
+    a["point_j"] = nearly_coincident(rng, a["circle"][:, :3])
+
+
+def _points_1_2_and_the_centre_nearly_collinear(a, rng, n):
+    t = rng.uniform(-2, 2, (n, 1))
+    centre = a["circle"][:, :3]
+    a["point_2"] = nearly_coincident(rng, centre + t * (a["point_1"] - centre))
+
+
+def _known_radius_of_a_small_sphere(a, rng, n):
+    _small_sphere(a, rng, n)
+    a["radius"] = TINY * rng.uniform(0.5, 1.5, n)
+
+
+def _known_radius_of_a_small_circle(a, rng, n):
+    a["circle"][:, 3] = TINY
+    a["radius"] = TINY * rng.uniform(0.5, 1.5, n)
+
+
+def on_sphere(rng, n):
+    centre = rng.uniform(-5, 5, 3)
+    radius = rng.uniform(3, 8)
+    directions = unit_vectors(rng, n)
+    points = centre + radius * directions
+    d = radius**2 - centre @ centre
+    return points, np.array([*centre, d]), directions[-1]
+
+
+def on_circle_in_space(rng, n):
+    e1, e2, e3 = frame(rng)
+    centre = rng.uniform(-5, 5, 3)
+    radius = rng.uniform(3, 8)
+    radial = on_circle(rng, n, e1, e2)
+    points = centre + radius * radial
+    # out of the circle's plane and radially: breaks Eq. (53) and Eq. (54)
+    return points, np.array([*centre, radius]), unit(radial[-1] + e3)
+
+
+# the conditions
+
 def _sphere():
     X, Y, Z = pj.symbols
     F = sp.Matrix([X**2 + Y**2 + Z**2 - 2 * a * X - 2 * b * Y - 2 * c * Z - d])
     return Condition(
         eq="50,52", name="sphere", family="shapes", kind="shape",
+        near_degenerate=_near_the_centre_of_a_small_sphere, true_geometry=on_sphere,
         title="point j on the sphere (a, b, c, d)",
         blocks=[pj, sphere], expression=F,
         count="n equations with 4 shape parameters: n - 4 net conditions, n >= 5",
@@ -36,6 +97,7 @@ def _sphere_five_points():
     F = sp.Matrix([sp.Matrix(rows).det(method="laplace")])
     return Condition(
         eq="51", name="sphere_five_points", family="shapes", kind="constraint",
+        near_degenerate=_points_1_to_4_nearly_coplanar, true_geometry=on_sphere,
         title="point i on the sphere through points 1-4 (shape parameters eliminated)",
         blocks=[p1, p2, p3, p4, pi], expression=F,
         count="n - 4 for n >= 5 points (1-4 not coplanar)",
@@ -54,6 +116,7 @@ def _circle_point():
     F = sp.Matrix([(X - X0)**2 + (Y - Y0)**2 + (Z - Z0)**2 - R**2])
     return Condition(
         eq="53", name="circle_point", family="shapes", kind="shape",
+        near_degenerate=_near_the_centre_of_a_small_circle, true_geometry=on_circle_in_space,
         title="point j at distance R from the circle's centre (X0, Y0, Z0)",
         blocks=[pj, circle], expression=F,
         count="n equations, one per point (with Eq. (54): 2n - 6 net conditions)",
@@ -67,6 +130,7 @@ def _circle_plane():
     F = sp.Matrix([sp.Matrix(rows).det()])
     return Condition(
         eq="54", name="circle_plane", family="shapes", kind="shape",
+        near_degenerate=_points_1_2_and_the_centre_nearly_collinear, true_geometry=on_circle_in_space,
         title="points 1, 2, i and the circle's centre coplanar",
         blocks=[p1, p2, pi, circle], expression=F,
         count="n - 2 for n >= 3 points (i = 3..n); with Eq. (53): 2n - 2 equations, 2n - 6 net",
@@ -96,6 +160,7 @@ def _sphere_radius():
     F = sp.Matrix([a**2 + b**2 + c**2 + d - r**2])
     return Condition(
         eq="50", name="sphere_radius", family="shapes", kind="observed",
+        near_degenerate=_known_radius_of_a_small_sphere,
         title="known radius r of the sphere (a, b, c, d)",
         blocks=[sphere, r_known], expression=F,
         count="1 per sphere of known radius", independent=lambda n: 1, min_points=0,
@@ -110,6 +175,7 @@ def _circle_radius():
     r = r_known.symbols[0]
     return Condition(
         eq="53", name="circle_radius", family="shapes", kind="observed",
+        near_degenerate=_known_radius_of_a_small_circle,
         title="known radius r of the circle (X0, Y0, Z0, R)",
         blocks=[circle, r_known], expression=sp.Matrix([R - r]),
         count="1 per circle of known radius", independent=lambda n: 1, min_points=0,
@@ -132,11 +198,44 @@ _CYLINDER_NOTE = ("Not in the paper: a shape of extraterrestrial hardware (a pip
                   "sphere of Eq. (50): a condition per point with the shape's parameters as extra unknowns.")
 
 
+# test data of the cylinder (photolib.symbolic.instances)
+
+def _nearly_on_the_axis_of_a_thin_cylinder(a, rng, n):
+    a["cylinder"][:, 6] = TINY
+    a["point_j"] = nearly_coincident(rng, a["cylinder"][:, :3] + rng.uniform(-2, 2, (n, 1)) * a["cylinder"][:, 3:6])
+
+
+def _nearly_zero_direction(a, rng, n):
+    a["cylinder"][:, 3:6] = TINY * unit_vectors(rng, n)
+
+
+def _known_radius_of_a_thin_cylinder(a, rng, n):
+    a["cylinder"][:, 6] = TINY
+    a["radius"] = TINY * rng.uniform(0.5, 1.5, n)
+
+
+def _similarity_near_gimbal_lock_and_a_nearly_zero_direction(a, rng, n):
+    similarity_near_gimbal_lock(a, rng, n)
+    _nearly_zero_direction(a, rng, n)
+
+
+def on_cylinder(rng, n):
+    """Axis point a with a.d = 0, unit direction d, radius r; off radially breaks the condition."""
+    e1, e2, d = frame(rng)
+    a = rng.uniform(-5, 5, 3)
+    a -= (a @ d) * d
+    radius = rng.uniform(3, 8)
+    radial = on_circle(rng, n, e1, e2)
+    points = a + np.outer(spread(rng, n), d) + radius * radial
+    return points, np.r_[a, d, radius], radial[-1]
+
+
 def _cylinder():
     a, d = sp.Matrix([Xa, Ya, Za]), sp.Matrix([dx, dy, dz])
     q = (sp.Matrix(pj.symbols) - a).cross(d)
     return Condition(
         eq="50", name="cylinder", family="shapes", kind="shape",
+        near_degenerate=_nearly_on_the_axis_of_a_thin_cylinder, true_geometry=on_cylinder,
         title="point j on the cylinder (axis point a, direction d, radius r)",
         blocks=[pj, cylinder], expression=sp.Matrix([q.dot(q) - rc**2 * d.dot(d)]),
         count="n equations with 7 shape parameters and 2 internal conditions: n - 5 net conditions, n >= 6",
@@ -152,6 +251,7 @@ def _cylinder_axis():
     a, d = sp.Matrix([Xa, Ya, Za]), sp.Matrix([dx, dy, dz])
     return Condition(
         eq="50", name="cylinder_axis", family="shapes", kind="constraint",
+        near_degenerate=_nearly_zero_direction,
         title="the cylinder's axis: a unit direction d, the axis point a nearest the origin",
         blocks=[cylinder], expression=sp.Matrix([d.dot(d) - 1, a.dot(d)]),
         count="2 per cylinder", independent=lambda n: 2, min_points=0,
@@ -164,6 +264,7 @@ def _cylinder_axis():
 def _cylinder_radius():
     return Condition(
         eq="50", name="cylinder_radius", family="shapes", kind="observed",
+        near_degenerate=_known_radius_of_a_thin_cylinder,
         title="known radius r of the cylinder (a, d, r_c)",
         blocks=[cylinder, r_known], expression=sp.Matrix([rc - r_known.symbols[0]]),
         count="1 per cylinder of known radius", independent=lambda n: 1, min_points=0,
@@ -181,6 +282,7 @@ def _cylinder_similarity():
     F = sp.Matrix(list(nearest) + list(turned) + [s * rc]) - sp.Matrix(observed.symbols)
     return Condition(
         eq="1,50", name="cylinder_similarity", family="shapes", kind="sequential",
+        near_degenerate=_similarity_near_gimbal_lock_and_a_nearly_zero_direction,
         title="cylinder parameters (a, d, r_c) under the similarity of Eq. (1)",
         blocks=[orientation, cylinder, observed, reduction], expression=F,
         count="7 per cylinder", independent=lambda n: 7, min_points=0,
