@@ -123,17 +123,26 @@ def recorded(monkeypatch):
 
 
 def _every_kind():
-    """A stereo model whose control holds every kind with object-space conditions of the sequential system
-    (photolib.model.kinds), the sphere and the circle with and without radius."""
+    """A stereo model of the lander scene: its control (MODEL_SURFACE_CONTROL) and every further item of a kind
+    with object-space conditions of the sequential system (read from the kinds table, photolib.model.kinds),
+    but none on the points of a chosen one with a value alike (the scene's one corner angle written three ways):
+    the sphere and the circle come with and without radius."""
     scene = surface_scene(2, line_points=5)
     model = stereo_model(2, 1e-3, scene=scene)
-    names = set(MODEL_SURFACE_CONTROL) | {"deck_edge_x", "deck_edge_y", "leg_2", "boulder", "crater_rim",
-                                          "panel_angle", "deck"}
-    items = [i for i in model.items if i.name in names]
+    sequential = {name for name, kind in KIND_TABLE.items() if kind.sequential}
+    def key(item):
+        return frozenset(item.points), item.value is None
+    seen = {key(i) for i in model.items if i.name in MODEL_SURFACE_CONTROL}
+    items = []
+    for item in model.items:
+        if item.name in MODEL_SURFACE_CONTROL or item.kind in sequential and key(item) not in seen:
+            items.append(item)
+            seen.add(key(item))
     return model, items
 
 
 def test_the_every_kind_control_holds_every_kind_of_the_sequential_system():
+    """The lander scene has an item of every such kind (a new kind of the sequential system adds one)."""
     _, items = _every_kind()
     assert {i.kind for i in items} == {name for name, kind in KIND_TABLE.items() if kind.sequential}
 
