@@ -1,6 +1,7 @@
 """The table of control kinds (photolib.model.kinds) is complete, and the code reads it."""
 from dataclasses import fields
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -171,3 +172,41 @@ def test_a_kind_without_sequential_conditions_is_named_simultaneous_only(monkeyp
         model_points, camera_stations, sigma = points, {}, None
     with pytest.raises(ControlError, match=r"'boulder' \(sphere\): a sphere is a kind of the simultaneous system only"):
         absolute_orientation(Model, [ControlItem("sphere", tuple(points), name="boulder")])
+
+
+FORMAT_PAGE = Path(__file__).resolve().parents[2] / "docs" / "project-format.md"
+CONTROL_TYPES = "| `type` | `points` | `value` (unit) | sequential | simultaneous |"
+
+
+def _documented_kinds():
+    """{type: [points, value, sequential, simultaneous]} of the table of control types on the format page."""
+    text = FORMAT_PAGE.read_text()
+    assert CONTROL_TYPES in text, f"{FORMAT_PAGE.name}: the table of control types is gone"
+    table = {}
+    for row in text[text.index(CONTROL_TYPES):].splitlines()[2:]:
+        if not row.startswith("| `"):
+            break
+        cells = [c.strip() for c in row.strip().strip("|").split(" | ")]
+        table[cells[0].strip("`")] = cells[1:]
+    return table
+
+
+def test_the_format_page_documents_every_kind_of_the_table():
+    """The user documentation's one row per kind (docs/project-format.md), the one addition of a new kind
+    outside the code: no kind of the table undocumented, no documented kind the table lacks."""
+    documented = set(_documented_kinds())
+    assert documented == set(kinds.KINDS), (f"docs/project-format.md, table of control types: add "
+                                            f"{sorted(set(kinds.KINDS) - documented)}, remove "
+                                            f"{sorted(documented - set(kinds.KINDS))}")
+
+
+@pytest.mark.parametrize("name", EVERY_KIND)
+def test_the_format_page_row_agrees_with_the_kinds_row(name):
+    """Its points, its value rule and whether the sequential system uses it are those of the kinds row."""
+    points, value, sequential, _ = _documented_kinds()[name]
+    row = kinds.KIND_TABLE[name]
+    assert points.startswith(f"exactly {row.exact_points}" if row.exact_points else f">= {row.min_points}"), points
+    assert (value == "none") == (row.value == "none"), value
+    assert value.startswith("optional") == (row.value == "optional"), value
+    assert ("simultaneous only" in sequential) == (not row.sequential), sequential
+
