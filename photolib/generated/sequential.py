@@ -73,7 +73,13 @@ SPECS = {'absolute_control': {'eq': '1',
                           'note': 'Eq. (5) prints element (3, 1) as lambda gamma (1 - cos alpha) + '
                                   'mu sin alpha; the rotation about a directed line needs - mu sin '
                                   'alpha (the printed matrix is not orthogonal). Eq. (8) and (12) '
-                                  'are consistent with the corrected sign.',
+                                  'are consistent with the corrected sign. The slip is in row 3 '
+                                  "only; Eq. (12) uses rows 1 and 2 of Eq. (8) (x', y'), so this "
+                                  'generated Eq. (12) cannot see it. It matters when the printed R '
+                                  "is applied to the model: distances change (chapter 11's "
+                                  'example, alpha = -0.39, beta = -0.12: by up to 5 %, '
+                                  'photolib.sequential.paper.printed_eq5_distance_change; the '
+                                  'bound grows with sin(alpha) sin(beta)).',
                           'printed': 'R_{31} = \\lambda\\gamma(1 - \\cos\\alpha) + \\mu '
                                      '\\sin\\alpha'},
  'vertical_plane_parallel_XZ': {'eq': '13-14',
@@ -284,7 +290,11 @@ SPECS = {'absolute_control': {'eq': '1',
                           'min_points': 2,
                           'count': 'n - 1 for n >= 2 points on the side; unknown kappa',
                           'generated': 'photolib.generated.sequential.azimuth_side_along_Y',
-                          'note': '',
+                          'note': 'Departure from the print: Eq. (25) gives tan(kappa), which has '
+                                  'two roots, kappa and kappa + pi (the side along +Y or along '
+                                  '-Y); the paper does not choose. photolib takes the root that '
+                                  'turns the side from the apex (point 1) to point 2 onto the +Y '
+                                  'axis.',
                           'printed': ''},
  'azimuth_side_along_X': {'eq': '23-25',
                           'name': 'azimuth_side_along_X',
@@ -300,7 +310,11 @@ SPECS = {'absolute_control': {'eq': '1',
                           'min_points': 2,
                           'count': 'n - 1 for n >= 2 points on the side; unknown kappa',
                           'generated': 'photolib.generated.sequential.azimuth_side_along_X',
-                          'note': '',
+                          'note': 'Departure from the print: Eq. (25) gives tan(kappa), which has '
+                                  'two roots, kappa and kappa + pi (the side along +X or along '
+                                  '-X); the paper does not choose. photolib takes the root that '
+                                  'turns the side from the apex (point 1) to point 2 onto the +X '
+                                  'axis.',
                           'printed': ''}}
 
 
@@ -641,7 +655,12 @@ def vertical_plane_trace(orientation, model_1, model_i):
 
     Note: Eq. (5) prints element (3, 1) as lambda gamma (1 - cos alpha) + mu sin alpha; the
     rotation about a directed line needs - mu sin alpha (the printed matrix is not
-    orthogonal). Eq. (8) and (12) are consistent with the corrected sign.
+    orthogonal). Eq. (8) and (12) are consistent with the corrected sign. The slip is in row
+    3 only; Eq. (12) uses rows 1 and 2 of Eq. (8) (x', y'), so this generated Eq. (12)
+    cannot see it. It matters when the printed R is applied to the model: distances change
+    (chapter 11's example, alpha = -0.39, beta = -0.12: by up to 5 %,
+    photolib.sequential.paper.printed_eq5_distance_change; the bound grows with sin(alpha)
+    sin(beta)).
 
     Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
     leading axes index instances and broadcast.
@@ -1529,6 +1548,10 @@ def azimuth_side_along_Y(orientation, leveled_1, leveled_i):
 
         F[0] = (-X_1p + X_ip)*cos(kappa) + (-Y_1p + Y_ip)*sin(kappa)
 
+    Note: Departure from the print: Eq. (25) gives tan(kappa), which has two roots, kappa
+    and kappa + pi (the side along +Y or along -Y); the paper does not choose. photolib
+    takes the root that turns the side from the apex (point 1) to point 2 onto the +Y axis.
+
     Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
     leading axes index instances and broadcast.
     Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
@@ -1577,6 +1600,10 @@ def azimuth_side_along_X(orientation, leveled_1, leveled_i):
     Symbolic misclosure F (one instance):
 
         F[0] = -(-X_1p + X_ip)*sin(kappa) + (-Y_1p + Y_ip)*cos(kappa)
+
+    Note: Departure from the print: Eq. (25) gives tan(kappa), which has two roots, kappa
+    and kappa + pi (the side along +X or along -X); the paper does not choose. photolib
+    takes the root that turns the side from the apex (point 1) to point 2 onto the +X axis.
 
     Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
     leading axes index instances and broadcast.

@@ -1,14 +1,18 @@
 """The paper's claims about what each kind of control determines, checked on the simulated
 scenes (PAPER_CLAIMS, paper_cases), and the equivalences between kinds of control."""
+import math
 from dataclasses import replace
 
 import numpy as np
 
+from ..adjust.errors import InputError
 from ..model.control import ControlItem
+from ..model.rotation import rotation_about_line
 from ..simulation.stereo import CASES, case_scene, surface_scene
 from .determinability import analyse, subspace_gap
 
-__all__ = ["paper_cases", "analyse_case", "equivalences", "PAPER_CLAIMS", "format_table"]
+__all__ = ["paper_cases", "analyse_case", "equivalences", "PAPER_CLAIMS", "format_table",
+           "printed_eq5_rotation", "printed_eq5_distance_change"]
 
 PAPER_CLAIMS = {
     "one_known_distance": "distances of any kind determine the scale s only",
@@ -161,3 +165,42 @@ def equivalences(seed=0):
                     "holds": bool(test(d)), "sense": d.summary(), "ranks": [d.rank], "subspace_gap": None,
                     "fixed": [d.fixed], "free": [d.free]})
     return out
+
+
+def printed_eq5_rotation(direction, alpha):
+    """Eq. (5) exactly as printed: element (3, 1) reads lambda gamma (1 - cos alpha) + mu sin alpha.
+
+    The rotation about the directed line needs - mu sin alpha
+    (:func:`photolib.model.rotation.rotation_about_line`); the printed matrix
+    is not orthogonal.  Numeric twin of ``photolib.symbolic.rotation.R_line_printed``.
+    """
+    R = rotation_about_line(direction, alpha)
+    lam, mu, gam = np.asarray(direction, float) / np.linalg.norm(direction)
+    R[2, 0] = lam * gam * (1.0 - math.cos(alpha)) + mu * math.sin(alpha)
+    return R
+
+
+def printed_eq5_distance_change(model_points, alpha, beta):
+    """Largest relative change |d'/d - 1| of the distances between model points turned by the printed Eq. (5).
+
+    The line of Eq. (7) (lambda = cos beta, mu = sin beta, gamma = 0, the
+    trace of a vertical plane) and the angle alpha of Eq. (8): the printed
+    element (3, 1) is + sin alpha sin beta instead of - sin alpha sin beta.
+    The slip is in row 3 only, so Eq. (12), which uses rows 1 and 2, cannot
+    see it; it shows when the printed matrix is applied to the model.
+    ``model_points``: dict id -> (3,) or an (n, 3) array, n >= 2 distinct points.
+    """
+    values = model_points.values() if isinstance(model_points, dict) else model_points
+    X = np.asarray([np.asarray(v, float) for v in values], dtype=float)
+    if X.ndim != 2 or X.shape[1] != 3:
+        raise InputError(f"printed_eq5_distance_change: model points must be (n, 3), got shape {X.shape}")
+    if not np.all(np.isfinite(X)) or not (np.isfinite(alpha) and np.isfinite(beta)):
+        raise InputError("printed_eq5_distance_change: model points, alpha and beta must be finite")
+    i, j = np.triu_indices(len(X), k=1)
+    d = np.linalg.norm(X[i] - X[j], axis=1)
+    if not np.any(d > 0):
+        raise InputError("printed_eq5_distance_change: needs at least two distinct model points")
+    turned = X @ printed_eq5_rotation((math.cos(beta), math.sin(beta), 0.0), alpha).T
+    d_turned = np.linalg.norm(turned[i] - turned[j], axis=1)
+    keep = d > 0
+    return float(np.max(np.abs(d_turned[keep] / d[keep] - 1.0)))
