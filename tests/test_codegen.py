@@ -25,8 +25,8 @@ def committed_files():
     return {p.name: p.read_text() for p in codegen.GENERATED.glob("*.py")}
 
 
-def test_committed_tree_is_fresh():
-    """codegen.check() regenerates from photolib/symbolic and finds no difference."""
+def test_committed_tree_is_fresh(cached_generation):
+    """codegen.check() (on the module's one generation from photolib/symbolic) finds no difference."""
     diff = codegen.check()
     assert diff == "", "photolib/generated is stale; run `python -m photolib codegen`:\n" + diff[:3000]
 

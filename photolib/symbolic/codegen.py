@@ -42,6 +42,11 @@ def _python_name(symbol):
     return name + "_" if keyword.iskeyword(name) else name
 
 
+#: sympy's "basic" cse preprocessing (factor_terms) per family; the camera models' Jacobians are so large
+#: that it takes 40 s on them for code only 8 % shorter, so they are reduced without it
+CSE_OPTIMIZATIONS = {"cameras": None}
+
+
 def _function_source(condition):
     printer = _Printer()
     blocks = condition.blocks
@@ -49,7 +54,8 @@ def _function_source(condition):
     F = condition.expression
     jacobians = [condition.jacobian(b.name) for b in differentiated]
     flat = list(F) + [e for J in jacobians for e in J]
-    replacements, reduced = sp.cse(flat, symbols=sp.numbered_symbols("t"), optimizations="basic")
+    replacements, reduced = sp.cse(flat, symbols=sp.numbered_symbols("t"),
+                                   optimizations=CSE_OPTIMIZATIONS.get(condition.family, "basic"))
 
     args = ", ".join(b.name for b in blocks)
     lines = [f"def {condition.name}({args}):"]
