@@ -14,6 +14,7 @@ import pytest
 import sympy as sp
 
 from photolib import conditions
+from photolib.model.kinds import KIND_TABLE, SHAPE_KINDS
 from photolib.model.rotation import (rotation_about_line, rotation_kappa, rotation_omega, rotation_opk,
                                      rotation_phi)
 from photolib.symbolic import CATALOGUE, entry
@@ -159,14 +160,20 @@ def test_sphere_net_conditions(n, rng):
     assert net_rank(J, 4) == n - 4 == entry("sphere").net(n)
 
 
-@pytest.mark.parametrize("n", range(6, 10))
-def test_cylinder_net_conditions(n, rng):
-    """Seven shape parameters, of which the points see five (a slides along the axis, |d| scales F alone):
-    n - 5 net conditions on the points; five points determine a cylinder."""
-    points, shape, _ = cylinder(rng, n)
-    _, J = item_system("cylinder", points, shape)
-    assert rank(J[:, -7:]) == 5
-    assert net_rank(J, 7) == n - 5 == entry("cylinder").net(n)
+@pytest.mark.parametrize("extra", range(4))
+@pytest.mark.parametrize("kind", SHAPE_KINDS)
+def test_net_conditions_of_every_shape_kind(kind, extra, rng):
+    """All the conditions of a shape kind (photolib.model.kinds) over n points: the points see its parameters
+    but those its internal conditions fix (the cylinder's |d| = 1, a.d = 0), and the conditions left on the
+    points are the entry's net count (n - 4 for a sphere, 2n - 6 for a circle, n - 5 for a cylinder)."""
+    shape_row = KIND_TABLE[kind].shape
+    n = max(entry(name).min_points for name in shape_row.conditions) + extra
+    points, shape, _ = geometry(shape_row.conditions[0])(rng, n)
+    J = np.vstack([item_system(name, points, shape)[1] for name in shape_row.conditions])
+    internal = sum(entry(name).rows for name in shape_row.internal)
+    net = next(entry(name).net for name in shape_row.conditions if entry(name).net)
+    assert rank(J[:, -len(shape):]) == len(shape) - internal
+    assert net_rank(J, len(shape)) == net(n)
 
 
 def circle_system(points, shape, printed=False):
