@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/bundle_stages.py [--network pure-50x5000] [--repeats 3] [--profile]
 
 Solves a network of benchmarks/peers.py (the same ring networks, photos 1 and
-2 held) and times each stage of photolib.adjust.iterate with wrappers around
+2 held) and times each stage of photolib.leastsquares.iterate with wrappers around
 the functions that do it: layout (the ordering, once), linearize (the
 generated conditions and their weights), datum (the datum rows of each
 iteration), assemble (the bordered normal equations into the reduced sink),
@@ -28,7 +28,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 sys.path.insert(0, os.path.dirname(HERE))
 
-from photolib.adjust import iterate, reduction  # noqa: E402
+from photolib.leastsquares import iterate, reduction  # noqa: E402
 from photolib.simultaneous.bundle import Bundle  # noqa: E402
 
 import peer_solvers  # noqa: E402

@@ -5,8 +5,8 @@
 1,000 vertical photos x 100,000 points (about 1 M image points), a measured
 distance every 100 photos and a level floor; photos 1 and 2 held (the datum).
 Approximations: the truth perturbed by 0.1 mrad, 0.2 m at the stations and
-0.2 m at the points.  Above photolib.adjust.reduction.ITERATIVE_PHOTOS photos
-the reduced camera system is solved by projected PCG (photolib.adjust.pcg).
+0.2 m at the points.  Above photolib.leastsquares.reduction.ITERATIVE_PHOTOS photos
+the reduced camera system is solved by projected PCG (photolib.leastsquares.pcg).
 Prints the time of each stage, the iterations (and the PCG iterations of each)
 and the peak memory (maximum resident set size).  One BLAS thread.
 """
@@ -21,7 +21,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 import numpy as np  # noqa: E402
 
-from photolib.adjust import reduction  # noqa: E402
+from photolib.leastsquares import reduction  # noqa: E402
 from photolib.simultaneous.bundle import Bundle  # noqa: E402
 from photolib.simultaneous.datum import hold_photo  # noqa: E402
 from photolib.simulation.strip import planetary_strip  # noqa: E402

@@ -6,6 +6,7 @@ The shortest script that reproduces the command (README, kept true by tests/test
     adjustment = photolib.adjust(photolib.read_project("examples/surface.json"))
     print(adjustment.report().to_text())
     adjustment.points["xyz"]        # (M, 3) adjusted coordinates in the file's length unit
+    adjustment.points["covariance"] # (M, 3, 3) their covariances
 
 :func:`adjust` honours the file's options (datum, iterations, tolerance) through
 the same run as the command (photolib.project.adjustment).  The tables are in
@@ -49,19 +50,22 @@ class Adjustment:
 
     @property
     def points(self):
-        """{"id": [...], "xyz": (M, 3), "sigma": (M, 3)} in the file's length unit."""
+        """{"id": [...], "xyz": (M, 3), "sigma": (M, 3), "covariance": (M, 3, 3)} in the file's length unit."""
         rows = self.to_dict()["points"]
         return {"id": [r["id"] for r in rows], "xyz": _array([[r["X"], r["Y"], r["Z"]] for r in rows], 3),
-                "sigma": _array([r["sigma"] for r in rows], 3)}
+                "sigma": _array([r["sigma"] for r in rows], 3),
+                "covariance": _array([r["covariance"] for r in rows], 9).reshape(-1, 3, 3)}
 
     @property
     def photos(self):
-        """{"id": [...], "exterior": (P, 6) omega, phi, kappa, X, Y, Z, "sigma": (P, 6)} in the file's units."""
+        """{"id": [...], "exterior": (P, 6) omega, phi, kappa, X, Y, Z, "sigma": (P, 6), "covariance": (P, 6, 6)}
+        in the file's units (NaN where the result file has null)."""
         rows = self.to_dict()["photos"]
         return {"id": [r["id"] for r in rows],
                 "exterior": _array([[r["exterior"][n] for n in EXTERIOR] for r in rows], 6),
-                "sigma": _array([[np.nan if r["sigma"][n] is None else r["sigma"][n] for n in EXTERIOR]
-                                 for r in rows], 6)}
+                "sigma": _array([[_number(r["sigma"][n]) for n in EXTERIOR] for r in rows], 6),
+                "covariance": _array([[_number(v) for row in (r.get("covariance") or [[None] * 6] * 6) for v in row]
+                                      for r in rows], 36).reshape(-1, 6, 6)}
 
     @property
     def residuals(self):
@@ -76,6 +80,10 @@ class Adjustment:
 def _plain(result):
     """The result dict with its column sections (photolib.project.json_rows.JsonTable) as lists of dicts."""
     return {key: value.dicts() if isinstance(value, JsonTable) else value for key, value in result.items()}
+
+
+def _number(value):
+    return np.nan if value is None else value
 
 
 def _array(rows, width):

@@ -13,7 +13,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 LIBRARY = ROOT / "photolib"
 MAX_LINES = 600
-NUMERIC = ("model", "adjust", "sequential", "simultaneous", "project", "simulation")
+NUMERIC = ("model", "leastsquares", "sequential", "simultaneous", "project", "simulation")
 PACKAGES = NUMERIC + ("report", "plots", "book", "commands", "tours", "symbolic", "generated")
 
 
@@ -88,14 +88,14 @@ def test_no_numeric_module_imports_plots_book_or_matplotlib(path):
 # what each package may import from photolib (besides itself, conditions and generated/)
 MAY_IMPORT = {
     "model": (),
-    "adjust": ("model",),
-    "sequential": ("model", "adjust", "simulation"),
-    "simultaneous": ("model", "adjust", "sequential"),
-    "simulation": ("model", "adjust", "sequential", "simultaneous"),
-    "project": ("model", "adjust", "sequential", "simultaneous", "simulation"),
-    "report": ("model", "adjust", "sequential", "simultaneous", "project", "plots"),
+    "leastsquares": ("model",),
+    "sequential": ("model", "leastsquares", "simulation"),
+    "simultaneous": ("model", "leastsquares", "sequential"),
+    "simulation": ("model", "leastsquares", "sequential", "simultaneous"),
+    "project": ("model", "leastsquares", "sequential", "simultaneous", "simulation"),
+    "report": ("model", "leastsquares", "sequential", "simultaneous", "project", "plots"),
     "plots": ("model", "simultaneous"),            # they draw what the numerics computed: no solver, no simulator
-    "book": ("model", "adjust", "plots"),
+    "book": ("model", "leastsquares", "plots"),
 }
 
 
@@ -154,7 +154,7 @@ def _numerics(name):
 @pytest.mark.parametrize("path", in_packages("book", "plots"), ids=lambda p: str(p.relative_to(LIBRARY)))
 def test_book_and_plots_only_draw(path):
     """No decomposition, solve, least squares or random numbers in the book's helpers and the plots: the
-    numerics live in sequential/, simultaneous/, simulation/, adjust/ (and no simulator or solver is
+    numerics live in sequential/, simultaneous/, simulation/, leastsquares/ (and no simulator or solver is
     imported: MAY_IMPORT)."""
     bad = sorted({f"{path.relative_to(ROOT)}:{line} {name}" for name, line in _dotted_names(path) if _numerics(name)})
     assert not bad, "\n".join(bad)
@@ -173,9 +173,9 @@ def test_the_drawing_check_finds_numerics(tmp_path):
 
 
 def test_the_kernel_knows_no_control_kind():
-    """adjust/ takes conditions and unknowns only: nothing of model.control (the kinds, their point counts,
-    the items, ControlError); its input errors are adjust/errors.InputError, naming the item."""
-    bad = [(str(p.relative_to(ROOT)), name, line) for p in in_packages("adjust")
+    """leastsquares/ takes conditions and unknowns only: nothing of model.control (the kinds, their point counts,
+    the items, ControlError); its input errors are leastsquares/errors.InputError, naming the item."""
+    bad = [(str(p.relative_to(ROOT)), name, line) for p in in_packages("leastsquares")
            for base, name, line in imports(p) if base == "photolib.model.control"
            or base == "photolib.model" and name in ("control", "kinds")]
     assert not bad, bad
@@ -260,7 +260,7 @@ def _absolute_imports(path):
 
 
 def test_tests_mirror_the_packages():
-    """A test folder per package it tests (tests/adjust/ ...); the cross-cutting tests sit at the top."""
+    """A test folder per package it tests (tests/leastsquares/ ...); the cross-cutting tests sit at the top."""
     folders = sorted(p.name for p in (ROOT / "tests").iterdir() if p.is_dir() and p.name != "__pycache__")
     assert folders and set(folders) <= set(PACKAGES), folders
     for folder in folders:

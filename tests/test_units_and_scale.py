@@ -18,7 +18,7 @@ from photolib.project import convert
 from photolib.project import files
 from photolib.project import format as project_format
 from photolib.project import validate
-from photolib.adjust.errors import ConstraintConflictError
+from photolib.leastsquares.errors import ConstraintConflictError
 from photolib.model.rotation import rotation_opk
 
 EXAMPLE = files.load_json("examples/surface.json")
@@ -209,9 +209,9 @@ def test_a_full_control_point_seen_on_one_photo_works(factor, sigma, shift):
 
 def test_the_sensitivity_of_a_condition_to_its_observations_is_judged_unit_free():
     """A Q A^T of a control point with tiny sigmas (det 1e-330) is regular; dF/dl = 0 is still caught."""
-    from photolib.adjust import layout as adjust_layout
-    from photolib.adjust import terms
-    from photolib.adjust.terms import _insensitive
+    from photolib.leastsquares import layout as adjust_layout
+    from photolib.leastsquares import terms
+    from photolib.leastsquares.terms import _insensitive
     params = terms.Parameters(np.zeros((0, 6)), np.array([[1.0, 2.0, 3.0]]), np.zeros((0, 4)), [], ["q"])
     term = terms.Term("point_coordinates", [terms.Unknown("point", [0]), terms.Observed([[1.0, 2.0, 3.0]], 1e-110)],
                     ["tiny sigma"], "control point")

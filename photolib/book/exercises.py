@@ -13,7 +13,7 @@ A check never raises on a student's answer, whatever its type.
 """
 import numpy as np
 
-from ..adjust.linalg import numerical_rank
+from ..leastsquares.linalg import numerical_rank
 
 CORRECT = "correct"
 NOT_ANSWERED = "not yet answered"

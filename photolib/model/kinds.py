@@ -42,8 +42,8 @@ class Shape:
     - ``parameters``: ((name, unit), ...) in the order of the generated shape
       block; the first three are a point of the shape (its centre, a point
       of its axis) in lengths, named ``position`` in words.  The unit
-      ("length", "length^2" or "1": photolib.adjust.terms.SHAPE_UNITS) scales the
-      unit-free size of a correction in the iterations (photolib.adjust.iterate);
+      ("length", "length^2" or "1": photolib.leastsquares.terms.SHAPE_UNITS) scales the
+      unit-free size of a correction in the iterations (photolib.leastsquares.iterate);
     - ``spans``: the dimensions its points must span: 2 (not on a line), 3
       (not on a plane);
     - ``conditions``: the conditions written for every instance over its

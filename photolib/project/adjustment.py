@@ -1,6 +1,6 @@
 """The adjustment of a validated project exactly as its file asks: the one run behind the command and the API.
 
-``python -m photolib adjust`` and :func:`photolib.adjust` both call
+``python -m photolib adjust`` and :func:`photolib.leastsquares` both call
 :func:`adjust_project`, so a script cannot silently differ from the command:
 the file's ``options`` (datum, max_iterations, tolerance) are honoured, and
 approximations are found the paper's way (relative orientation, resections,

@@ -154,7 +154,7 @@ PHOTO_COORDINATE_FIELDS = ("photo", "point", "x", "y", "sigma", "use")
 PROJECT_OPTIONS = ("datum", "max_iterations", "tolerance", "photo_coordinate_sigma")
 
 #: the accepted ranges of the iteration options (a tolerance below round-off can never be met;
-#: the iterations stop earlier when the corrections stall, photolib.adjust.iterate.iterate)
+#: the iterations stop earlier when the corrections stall, photolib.leastsquares.iterate.iterate)
 MAX_ITERATIONS_RANGE = (1, 1000)
 TOLERANCE_RANGE = (1e-16, 1e-2)
 PHOTO_HOLD_PARTS = EXTERIOR_ANGLES + EXTERIOR_POSITION

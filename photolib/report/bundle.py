@@ -22,7 +22,7 @@ def value_unit(kind):
 
 def observation_unit(observation, component):
     """The unit ("photo", "length", "angle") of an observed component of an observation group
-    (photolib.adjust.statistics): photo coordinates; an observed exterior orientation's angles, then
+    (photolib.leastsquares.statistics): photo coordinates; an observed exterior orientation's angles, then
     lengths; every other the value unit of its control kind (:func:`value_unit`)."""
     if observation.condition == "collinearity":
         return "photo"
@@ -117,7 +117,7 @@ def _datum_section(report, result, datum=None):
 
 
 def stalled(result):
-    """True when the iterations stopped on stalled corrections (photolib.adjust.iterate.iterate)."""
+    """True when the iterations stopped on stalled corrections (photolib.leastsquares.iterate.iterate)."""
     return bool(getattr(getattr(result, "iteration", None), "stalled", False))
 
 

@@ -1,7 +1,7 @@
 """The report and the JSON result of a sequential absolute orientation."""
 import numpy as np
 
-from ..adjust.statistics import variance_test
+from ..leastsquares.statistics import variance_test
 from ..generated.sequential import absolute_control
 from ..model.geometry import PARAMETERS
 from .bundle import count_kinds, value_unit, with_unit

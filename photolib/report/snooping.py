@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from ..adjust.errors import AdjustmentError
-from ..adjust.statistics import normal_quantile
+from ..leastsquares.errors import AdjustmentError
+from ..leastsquares.statistics import normal_quantile
 from ..project.adjustment import adjust_project
 from .bundle import observation_unit, real_components
 

@@ -17,7 +17,7 @@ one row per known coordinate), each with its standard deviation.
 Every condition is written in object space on the transformed model points
 X = s R x + C and chained through the generated Eq. (1) ``absolute_control``
 Jacobians; model coordinates are the observations (Gauss-Helmert, see
-:func:`photolib.adjust.dense.gauss_helmert`).
+:func:`photolib.leastsquares.dense.gauss_helmert`).
 
 Undetermined parameters.  Before solving, the rank of the conditions'
 Jacobian with respect to the seven parameters is measured at the initial
@@ -61,8 +61,8 @@ import math
 
 import numpy as np
 
-from ..adjust.dense import Chain, Observations
-from ..adjust.errors import AdjustmentError
+from ..leastsquares.dense import Chain, Observations
+from ..leastsquares.errors import AdjustmentError
 from ..model.control import ControlError, ControlItem
 from ..model.geometry import PARAMETERS
 from ..model.rotation import rotation_opk

@@ -25,7 +25,7 @@ Model coordinates are the observations (Gauss-Helmert model): a condition
 F(parameters, model coordinates) = 0 is linearized A v + B dx + w = 0 with
 A = dF/d(observations) and B = dF/d(parameters) taken from the generated
 Jacobians, and solved with the weight (A Q A^T)^-1 of the conditions
-(:func:`photolib.adjust.dense.gauss_helmert`).  The unique case
+(:func:`photolib.leastsquares.dense.gauss_helmert`).  The unique case
 (as many conditions as unknowns) is solved in closed form; the closed form
 is the initial value of the iterations when there is redundancy.
 

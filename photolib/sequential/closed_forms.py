@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from ..adjust.dense import _point
+from ..leastsquares.dense import _point
 from ..model import geometry
 from ..model.geometry import PARAMETERS
 from ..model.control import ControlError, ControlItem

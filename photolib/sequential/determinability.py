@@ -36,8 +36,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..adjust.dense import Chain, Observations, assemble, block_eigh, cofactor_of_conditions
-from ..adjust.errors import InputError
+from ..leastsquares.dense import Chain, Observations, assemble, block_eigh, cofactor_of_conditions
+from ..leastsquares.errors import InputError
 from ..model.control import ControlError, ControlItem
 from ..model.geometry import PARAMETERS
 from ..model.transformations import in_words

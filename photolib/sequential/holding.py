@@ -5,10 +5,10 @@ import itertools
 
 import numpy as np
 
-from ..adjust.dense import (Assembly, Observations, cofactor_of_conditions, condition_blocks, gauss_helmert,
+from ..leastsquares.dense import (Assembly, Observations, cofactor_of_conditions, condition_blocks, gauss_helmert,
                             weight_of_conditions)
-from ..adjust.errors import AdjustmentError
-from ..adjust.linalg import independent_rows, minimum_norm_solve
+from ..leastsquares.errors import AdjustmentError
+from ..leastsquares.linalg import independent_rows, minimum_norm_solve
 from ..generated.sequential import absolute_control
 from ..model.geometry import PARAMETERS
 from ..model.rotation import rotation_opk
@@ -274,7 +274,7 @@ def _solve(problem, x0, v, up, notes, at=None):
 
 
 def independent_conditions(A, variances):
-    """photolib.adjust.linalg.independent_rows, block by block of the conditions linked by shared observations.
+    """photolib.leastsquares.linalg.independent_rows, block by block of the conditions linked by shared observations.
 
     Conditions that share no observation cannot repeat one another (their
     rows of A Q^(1/2) are orthogonal), so each block of linked conditions

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 
-from ..adjust.dense import Chain, Observations, Term
+from ..leastsquares.dense import Chain, Observations, Term
 from ..model.control import ControlError, ControlItem
 from ..model.rotation import rotation_about_line, rotation_omega, rotation_opk, rotation_phi
 from .closed_forms import (_check_angle, circle_fit, fit_each, level_from_vertical, line_fit, model_coordinates,

@@ -2,7 +2,7 @@
 each kind's condition (Eq. (1) with Eq. (2)-(25), (27)-(54) in object space)."""
 import numpy as np
 
-from ..adjust.dense import Term
+from ..leastsquares.dense import Term
 from ..conditions import instances, point_blocks
 from ..model.control import ControlError, ControlItem
 from ..model.kinds import KIND_TABLE

@@ -5,7 +5,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..adjust.errors import InputError
+from ..leastsquares.errors import InputError
 from ..model.control import ControlItem
 from ..model.rotation import rotation_about_line
 from ..simulation.stereo import CASES, case_scene, surface_scene

@@ -4,8 +4,8 @@ import math
 
 import numpy as np
 
-from ..adjust.dense import Observations, Term, assemble
-from ..adjust.statistics import a_posteriori_sigma0
+from ..leastsquares.dense import Observations, Term, assemble
+from ..leastsquares.statistics import a_posteriori_sigma0
 from ..model.control import ControlError, ControlItem
 from ..model.rotation import rotation_about_line, rotation_kappa, rotation_omega, rotation_phi
 from .closed_forms import (fit_each, level_from_vertical, model_coordinates, parallel_angles, plane_fit, _points,

@@ -6,8 +6,8 @@ import math
 import numpy as np
 
 from .. import conditions
-from ..adjust.dense import Observations, Term, gauss_helmert
-from ..adjust.increments import LEVEL_FORMS
+from ..leastsquares.dense import Observations, Term, gauss_helmert
+from ..leastsquares.increments import LEVEL_FORMS
 from ..model.control import ControlError
 from ..model.rotation import rotation_omega, rotation_phi
 from .closed_forms import _points, level_from_vertical, model_coordinates

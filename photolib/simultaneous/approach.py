@@ -2,7 +2,7 @@
 the network without its shapes before the full adjustment."""
 import numpy as np
 
-from ..adjust import errors, iterate, layout as adjust_layout, terms as adjust_terms
+from ..leastsquares import errors, iterate, layout as adjust_layout, terms as adjust_terms
 from ..model.control import ControlError
 from . import datum as datum_module
 from .shapes import onto_shape, start_values

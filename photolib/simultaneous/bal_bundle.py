@@ -7,7 +7,7 @@ Schur complement, Eq. (26)'s reduced normal equations, so the cost is linear in 
     [U  W] [dc]   [-g_c]        S dc = -g_c + W V^-1 g_p,   S = U - W V^-1 W^T,
     [W' V] [dp] = [-g_p]        dp = V^-1 (-g_p - W^T dc).
 
-It is separate from photolib/adjust/reduction.py because BAL is a different problem: there is
+It is separate from photolib/leastsquares/reduction.py because BAL is a different problem: there is
 no datum, no control, no weights and no a-posteriori statistics, only the intrinsics of each
 camera and a robust Levenberg-Marquardt with damping lambda diag(J^T J) (Marquardt) that
 handles the free gauge and bad starts.  The misclosures and Jacobians come from the generated

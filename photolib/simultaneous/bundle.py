@@ -39,19 +39,19 @@ degeneracy of nearly collinear reference points.
 :meth:`Bundle.adjust` fills missing approximations along the paper's path
 (:func:`initial_values`, photolib.simultaneous.initial_values), from a rough start first
 runs the approach (:func:`approach_start`: the network without its shapes,
-then the shapes fitted anew), runs the engine (photolib.adjust.iterate) with
+then the shapes fitted anew), runs the engine (photolib.leastsquares.iterate) with
 the datum fixed by inner constraints (default) or by minimal constraints
 (photolib.simultaneous.datum), and returns a :class:`BundleResult`
 (photolib.simultaneous.bundle_result): estimates by id, covariances
 (:meth:`BundleResult.covariance`, ``joint_covariance``, ``distance``,
-``shape_radius``), statistics (photolib.adjust.statistics), the datum analysis,
+``shape_radius``), statistics (photolib.leastsquares.statistics), the datum analysis,
 the iteration history and a readable ``summary()``.  The control items
 become condition terms in photolib.simultaneous.bundle_terms.
 """
 import numpy as np
 
 from .. import conditions
-from ..adjust import iterate, layout as adjust_layout, terms as adjust_terms
+from ..leastsquares import iterate, layout as adjust_layout, terms as adjust_terms
 from ..model.control import ControlError, ControlItem
 from ..model.kinds import KIND_TABLE
 from . import datum as datum_module

@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from ..adjust import statistics as stats_module, terms as adj
+from ..leastsquares import statistics as stats_module, terms as adj
 from ..generated.distances import point_point_distance
 from .attitude import GIMBAL_LOCK, near_gimbal_lock, opk_jacobian
 from .bundle_terms import PHOTO_COORDINATES
@@ -22,7 +22,7 @@ class BundleResult:
     ``history`` [{iteration, max_correction, sigma0, datum_rows}];
     ``datum`` the DatumAnalysis at the solution (``datum_initial`` at the
     approximations); ``datum_method``; ``redundancy``; ``sigma0``;
-    ``statistics`` (lazy, photolib.adjust.statistics.Statistics);
+    ``statistics`` (lazy, photolib.leastsquares.statistics.Statistics);
     ``misclosures`` {item name: largest |F| / |grad F| after the adjustment
     (a length)}; ``approach`` the report of the approach run before the
     adjustment from a rough start (photolib.simultaneous.approach.approach_start:
@@ -48,7 +48,7 @@ class BundleResult:
         self.surplus_constraints = getattr(strategy, "surplus", 0)
         self.n_observations, self.n_unknowns, self.n_constraints = stats_module.condition_counts(
             iteration.linearization, iteration.global_rows)
-        last = iteration.history[-1]              # v^T P v, r and s0 of the last iteration (photolib.adjust.iterate)
+        last = iteration.history[-1]              # v^T P v, r and s0 of the last iteration (photolib.leastsquares.iterate)
         self.redundancy, self.vtpv, self.sigma0 = last["redundancy"], last["vtpv"], last["sigma0"]
         self._alphas = (alpha, alpha0, beta0)
         self._statistics = None
@@ -76,7 +76,7 @@ class BundleResult:
 
     @property
     def statistics(self):
-        """photolib.adjust.statistics.Statistics (computed on first use)."""
+        """photolib.leastsquares.statistics.Statistics (computed on first use)."""
         if self._statistics is None:
             alpha, alpha0, beta0 = self._alphas
             self._statistics = stats_module.compute(self.iteration, alpha, alpha0, beta0)

@@ -4,7 +4,7 @@ Each control item of a :class:`photolib.simultaneous.bundle.Bundle` becomes cond
 instances (:class:`Record`: the generated function, the unknowns it
 touches, its observed value and sigma or none for a constraint); records
 of the same condition and kind are batched into one
-:class:`photolib.adjust.terms.Term`.  The shapes' extra parameters start from
+:class:`photolib.leastsquares.terms.Term`.  The shapes' extra parameters start from
 the fit their kind names (photolib.simultaneous.shapes): the algebraic fits
 :func:`fit_sphere` (Eq. (50)) and :func:`fit_circle` (Eq. (53)) here.
 """
@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import conditions
-from ..adjust import errors, terms as adj
+from ..leastsquares import errors, terms as adj
 from ..sequential.closed_forms import circle_fit, sphere_fit
 
 __all__ = ["BundleError", "PHOTO_COORDINATES", "fit_sphere", "fit_circle"]

@@ -42,8 +42,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import conditions
-from ..adjust.errors import AdjustmentError
-from ..adjust.terms import GlobalRows, Unknown, evaluate_term
+from ..leastsquares.errors import AdjustmentError
+from ..leastsquares.terms import GlobalRows, Unknown, evaluate_term
 from ..generated import datum as _similarity
 from ..model.kinds import KIND_TABLE
 from ..model.transformations import TRANSFORMATIONS, in_words
@@ -472,7 +472,7 @@ def _inner_rows(lin, basis, label, points=None):
 def describe_singular(solution):
     """Words for the null space of a singular reduced system (used in its error message).
 
-    Judged on the unit-free reduced matrix D S D of photolib.adjust.reduction (D =
+    Judged on the unit-free reduced matrix D S D of photolib.leastsquares.reduction (D =
     ``solution.scale``): its weakest direction lies in the multipliers when
     constraint rows on the photos depend on each other (a
     ConstraintConflictError naming them is returned), in one photo when that

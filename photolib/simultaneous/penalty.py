@@ -1,7 +1,7 @@
 """A hard condition held exactly (Lagrange multipliers) or as a heavy penalty, as today's libraries do.
 
 The paper holds its constraints exactly, with the bordered normal
-equations of its appendix (photolib.adjust.reduction)::
+equations of its appendix (photolib.leastsquares.reduction)::
 
     [ N  C^T ] [dx]   [  b ]
     [ C   0  ] [ k ] = [ -w ].
@@ -21,7 +21,7 @@ factorization, the workhorse of those libraries, breaks down at a stiff
 penalty while the bordered system stays regular.
 
 :func:`hard_condition_system` reads the bundle's linearization
-(photolib.adjust.terms.linearize, in the order of photolib.adjust.layout)
+(photolib.leastsquares.terms.linearize, in the order of photolib.leastsquares.layout)
 into dense matrices, the datum fixed the way Ceres does it: the parameters
 of one photo held constant (their columns removed), the scale left to the
 hard condition.  For the small networks of the book only.
@@ -30,9 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..adjust.layout import Layout
-from ..adjust.linalg import bordered_scale, equilibrated_condition, jacobi_conditions
-from ..adjust.terms import Unknown, linearize, zero_residuals
+from ..leastsquares.layout import Layout
+from ..leastsquares.linalg import bordered_scale, equilibrated_condition, jacobi_conditions
+from ..leastsquares.terms import Unknown, linearize, zero_residuals
 from .bundle_terms import BundleError
 
 __all__ = ["HardConditionSystem", "hard_condition_system", "bordered_matrix", "exact_step", "condition_sigma",
@@ -71,7 +71,7 @@ class HardConditionSystem:
 
 
 def _addresses(layout):
-    """{(kind, index, component): dense address} of every unknown in the bordered ordering of photolib.adjust.layout."""
+    """{(kind, index, component): dense address} of every unknown in the bordered ordering of photolib.leastsquares.layout."""
     out = {}
     for kind, n, size in (("photo", layout.n_photos, 6), ("point", layout.n_points, 3)):
         for index in range(n):

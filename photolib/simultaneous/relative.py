@@ -4,8 +4,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..adjust.linalg import jacobi_conditions
-from ..adjust.statistics import a_posteriori_sigma0
+from ..leastsquares.linalg import jacobi_conditions
+from ..leastsquares.statistics import a_posteriori_sigma0
 from ..generated.collinearity import collinearity
 from ..model.rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
 from .attitude import collinearity_at, opk_jacobian

@@ -2,8 +2,8 @@
 on Eq. (26)."""
 import numpy as np
 
-from ..adjust.linalg import jacobi_conditions
-from ..adjust.statistics import a_posteriori_sigma0
+from ..leastsquares.linalg import jacobi_conditions
+from ..leastsquares.statistics import a_posteriori_sigma0
 from ..model.rotation import apply_rotation_increment, opk_from_matrix, rotation_opk
 from .attitude import collinearity_at, opk_jacobian
 from .rays import (OrientationError, check_interior, _finite, hartley, homogeneous, in_front_at,

@@ -15,12 +15,12 @@ conditions in the catalogue:
 - :func:`radius`, :func:`radius_gradient`: the radius and its gradient from
   the known-radius condition, dr = -dF/dp / (dF/dr).
 
-Imports photolib.model and photolib.adjust only.
+Imports photolib.model and photolib.leastsquares only.
 """
 import numpy as np
 
 from .. import conditions
-from ..adjust.iterate import shape_scales
+from ..leastsquares.iterate import shape_scales
 from ..model import geometry
 from ..model.control import ControlError
 from ..model.kinds import KIND_TABLE
@@ -138,7 +138,7 @@ def _least_squares(shape, P, x, size):
     """(x, sum F^2) of the shape's point conditions, internal conditions exact; None when singular.
 
     Gauss-Newton on the bordered normal equations in unit-free parameters
-    (photolib.adjust.iterate.shape_scales), the step halved while the sum
+    (photolib.leastsquares.iterate.shape_scales), the step halved while the sum
     of squares grows.
     """
     x = x.copy()

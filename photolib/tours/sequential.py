@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from ..adjust.errors import AdjustmentError
+from ..leastsquares.errors import AdjustmentError
 from ..model.control import ControlError
 from ..sequential.absolute_orientation import absolute_orientation
 from ..sequential.cases import CASE_FUNCTIONS, case_truth, solve_case

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from photolib import conditions
-from photolib.adjust.terms import SHAPE_UNITS
+from photolib.leastsquares.terms import SHAPE_UNITS
 from photolib.model import control, geometry, kinds
 from photolib.model.control import ControlError, ControlItem
 from photolib.project import format as project_format

@@ -10,7 +10,7 @@ from photolib.sequential import holding
 from photolib.sequential import starts
 from photolib.sequential import cases
 from photolib.sequential import planes
-from photolib.adjust.errors import InputError
+from photolib.leastsquares.errors import InputError
 from photolib.model.control import ControlError, ControlItem
 from photolib.model.geometry import PARAMETERS as P7
 from photolib.model.rotation import rotation_opk
@@ -193,7 +193,7 @@ POINTS = {"a": (0, 0, 0), "b": (1, 0, 0), "c": (2, 0, 0), "d": (0, 1, 0), "a2": 
     ([ControlItem("plane", ("a", "b", "c", "d"), name="slab")], "collinear"),
 ])
 def test_bad_input(items, words):
-    # a point the model lacks, or a bad coordinate, is the kernel's input error (photolib.adjust.errors)
+    # a point the model lacks, or a bad coordinate, is the kernel's input error (photolib.leastsquares.errors)
     error = InputError if words in ("non-finite", "unknown point id") else ControlError
     with pytest.raises(error, match=words):
         ao.absolute_orientation(POINTS, items)

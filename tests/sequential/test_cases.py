@@ -8,8 +8,8 @@ import pytest
 from photolib.sequential import cases
 from photolib.sequential import lines_angles_shapes
 from photolib.sequential import planes
-from photolib.adjust import errors
-from photolib.adjust.errors import AdjustmentError
+from photolib.leastsquares import errors
+from photolib.leastsquares.errors import AdjustmentError
 from photolib.model.control import ControlError, ControlItem
 from photolib.simulation.stereo import case_scene, stereo_model
 
@@ -338,7 +338,7 @@ def test_redundancy_curves_count_conditions_minus_unknowns():
 
 
 def test_a_point_missing_from_the_model_is_an_input_error_naming_the_item():
-    """The dense kernel raises its own InputError (photolib.adjust.errors), not model.control's ControlError."""
+    """The dense kernel raises its own InputError (photolib.leastsquares.errors), not model.control's ControlError."""
     model = case_scene("one_horizontal_plane", 0)
     points = {k: v for k, v in model.model_points.items() if k != "D6"}
     with pytest.raises(errors.InputError, match="control item 'deck'.*unknown point id 'D6'"):

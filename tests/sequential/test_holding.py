@@ -1,8 +1,8 @@
 """Held parameters and repeated conditions of the general absolute orientation (photolib.sequential.holding)."""
 import numpy as np
 
-from photolib.adjust import dense
-from photolib.adjust.linalg import independent_rows
+from photolib.leastsquares import dense
+from photolib.leastsquares.linalg import independent_rows
 from photolib.commands.simulate import MODEL_SURFACE_CONTROL
 from photolib.sequential import holding
 from photolib.sequential.object_terms import build_conditions

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from photolib.adjust.errors import InputError
+from photolib.leastsquares.errors import InputError
 from photolib.model.rotation import rotation_about_line
 from photolib.sequential import cases, paper
 from photolib.simulation.stereo import case_scene

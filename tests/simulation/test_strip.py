@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from photolib.adjust import reduction
+from photolib.leastsquares import reduction
 from photolib.simultaneous.bundle import Bundle
 from photolib.simultaneous.datum import hold_photo
 from photolib.simulation.strip import planetary_strip

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from photolib.simultaneous import datum
-from photolib.adjust.layout import Layout
+from photolib.leastsquares.layout import Layout
 from photolib.simultaneous.bundle import Bundle
 from photolib.simultaneous.bundle_terms import BundleError, fit_circle, fit_sphere
 from photolib.model.control import ControlError, ControlItem
@@ -399,7 +399,7 @@ def test_inner_constraint_rows_follow_the_last_decisive_analysis(monkeypatch):
     params, terms, _ = Bundle.from_mission(m, control=items, approximations="truth").build()
     strategy = datum.InnerConstraints()
     layout = Layout(params, terms)
-    from photolib.adjust import terms as adj
+    from photolib.leastsquares import terms as adj
     lin = adj.linearize(params, layout, adj.zero_residuals(layout.terms))
     first = strategy.rows(lin, 1)
     decisive = datum.analyse(lin).decisive

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from photolib import conditions
-from photolib.adjust import terms
+from photolib.leastsquares import terms
 from photolib.model.control import ControlError, ControlItem
 from photolib.model.kinds import KIND_TABLE
 from photolib.sequential.absolute_orientation import absolute_orientation

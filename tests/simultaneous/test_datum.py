@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from photolib.adjust import reduction
-from photolib.adjust import terms
+from photolib.leastsquares import reduction
+from photolib.leastsquares import terms
 from photolib.simultaneous import datum
 from photolib.simultaneous.bundle import Bundle
 from photolib.model.control import ControlItem

@@ -4,9 +4,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from photolib.adjust.layout import Layout
-from photolib.adjust.reduction import DenseSolution
-from photolib.adjust.terms import linearize, zero_residuals
+from photolib.leastsquares.layout import Layout
+from photolib.leastsquares.reduction import DenseSolution
+from photolib.leastsquares.terms import linearize, zero_residuals
 from photolib.simulation.mission import simulate_mission
 from photolib.simultaneous import datum, penalty
 from photolib.simultaneous.bundle import Bundle

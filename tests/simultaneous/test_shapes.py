@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 from photolib import conditions
-from photolib.adjust import terms
-from photolib.adjust.iterate import _unknown_scales, shape_scales
+from photolib.leastsquares import terms
+from photolib.leastsquares.iterate import _unknown_scales, shape_scales
 from photolib.model.control import ControlError
 from photolib.model.kinds import KIND_TABLE
 from photolib.simultaneous import shapes

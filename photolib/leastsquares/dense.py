@@ -19,11 +19,11 @@ with the weight (A Q A^T)^-1 of the conditions, all matrices dense:
 =============================  =============================================================
 
 The solve (minimum norm over known free directions) and the test for
-conditions that repeat earlier ones are in photolib.adjust.linalg.  Errors
-(photolib.adjust.errors) name the control items involved:
+conditions that repeat earlier ones are in photolib.leastsquares.linalg.  Errors
+(photolib.leastsquares.errors) name the control items involved:
 :class:`AdjustmentError` (no observational error, dependent conditions, no
 convergence) and :class:`NotDeterminedError` (singular normal equations).
-The simultaneous system (bundle) has its own sparse engine, photolib.adjust.iterate.
+The simultaneous system (bundle) has its own sparse engine, photolib.leastsquares.iterate.
 """
 from dataclasses import dataclass
 

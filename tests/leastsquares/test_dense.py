@@ -1,4 +1,4 @@
-"""The dense Gauss-Helmert engine (photolib.adjust.dense): the batched assembly against a per-instance reference.
+"""The dense Gauss-Helmert engine (photolib.leastsquares.dense): the batched assembly against a per-instance reference.
 
 :func:`dense.assemble` evaluates all instances of all terms of one condition in
 one generated call and scatters their rows back term by term.  The reference
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from photolib import conditions
-from photolib.adjust import dense
+from photolib.leastsquares import dense
 from photolib.commands.simulate import MODEL_SURFACE_CONTROL
 from photolib.generated.sequential import absolute_control
 from photolib.model.kinds import KIND_TABLE

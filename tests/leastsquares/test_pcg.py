@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from photolib.adjust import errors, reduction
-from photolib.adjust.pcg import projected_pcg
+from photolib.leastsquares import errors, reduction
+from photolib.leastsquares.pcg import projected_pcg
 from photolib.model.control import ControlItem
 from photolib.simultaneous.bundle import Bundle
 from photolib.simultaneous.datum import hold_photo

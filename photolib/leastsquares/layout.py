@@ -4,7 +4,7 @@ Object points tied together by relative control (a plane, a shape, an
 observed angle) form a *group* with their shape parameters and the rows of
 their local constraints; every other point is a group of its own.  The
 photos observing a group are its *slots*.  Groups of equal size and equal
-number of slots are stored contiguously, so that photolib.adjust.reduction
+number of slots are stored contiguously, so that photolib.leastsquares.reduction
 eliminates them together with batched linear algebra.
 """
 from dataclasses import dataclass

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from photolib.adjust import errors, iterate
-from photolib.adjust import terms
+from photolib.leastsquares import errors, iterate
+from photolib.leastsquares import terms
 from photolib.simultaneous.bundle import Bundle
 from photolib.model.control import ControlItem
 from photolib.generated.collinearity import collinearity

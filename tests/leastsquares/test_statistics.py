@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from photolib.adjust import statistics as st
+from photolib.leastsquares import statistics as st
 from photolib.simultaneous.bundle import Bundle
 from photolib.model.control import ControlItem
 from photolib.simulation.mission import simulate_mission
@@ -178,9 +178,9 @@ def _full_residual_cofactors(iteration):
 
     Q_vv = Q A^T W (W^-1 - B Q_xx B^T) W A Q over all observations (Q, A, W block diagonal by instance,
     B the Jacobian of every condition row on every unknown): the reference the per-instance blocks of
-    photolib.adjust.statistics.compute must equal.
+    photolib.leastsquares.statistics.compute must equal.
     """
-    from photolib.adjust.reduction import DenseSolution
+    from photolib.leastsquares.reduction import DenseSolution
 
     lin, L = iteration.linearization, iteration.linearization.layout
     dense = DenseSolution(lin, iteration.global_rows)

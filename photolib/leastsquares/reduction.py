@@ -1,7 +1,7 @@
 """Assembly and solution of the bordered normal equations: the reduction to the photos.
 
 The normal equations of every observed term and the rows of every
-constraint (photolib.adjust.terms, in the order of photolib.adjust.layout) are
+constraint (photolib.leastsquares.terms, in the order of photolib.leastsquares.layout) are
 accumulated as the bordered system of the paper's appendix::
 
     [ N  C^T ] [dx]   [ -B^T W w ]
@@ -17,7 +17,7 @@ so the cost grows linearly with the number of points.  The sum is taken
 as dense matrix products over pieces of groups that observe few photos
 (:func:`_subtract_coupling`).  Above ITERATIVE_PHOTOS photos S is not
 formed: the reduced system is solved by projected conjugate gradients with
-matrix-free products S v (photolib.adjust.pcg); then blocks of the inverse
+matrix-free products S v (photolib.leastsquares.pcg); then blocks of the inverse
 (the statistics) are not available.
 :class:`DenseSolution` solves the whole bordered system at once (a
 reference for tiny problems and tests).  Both give blocks of the inverse,
@@ -25,7 +25,7 @@ the cofactor matrix Q_xx, through ``cofactor(r, c)``.
 
 Whether a block is singular, and why, is decided on a unit-free form of it,
 the same for any length unit, any size of the network and any uniform
-change of the sigmas (photolib.adjust.singularity); the solves use the same
+change of the sigmas (photolib.leastsquares.singularity); the solves use the same
 scaling.
 """
 from dataclasses import dataclass
@@ -41,7 +41,7 @@ from .terms import SIZES, Unknown, matvec as _mv
 
 __all__ = ["ITERATIVE_PHOTOS", "ReducedSolution", "DenseSolution", "solve_reduced", "solve_dense"]
 
-#: above this many photos the reduced camera system is solved by conjugate gradients (photolib.adjust.pcg)
+#: above this many photos the reduced camera system is solved by conjugate gradients (photolib.leastsquares.pcg)
 ITERATIVE_PHOTOS = 500
 
 class _ReducedSink:
@@ -256,7 +256,7 @@ class ReducedSolution:
                 e, K = self._eliminate(part, d, w, B)
                 idx = e.addr
                 Kt = np.swapaxes(K, 1, 2)
-                if self.iterative:                          # S is never formed: products S v (photolib.adjust.pcg)
+                if self.iterative:                          # S is never formed: products S v (photolib.leastsquares.pcg)
                     e.K = K
                 else:
                     _subtract_coupling(S_yy, L, e, K)
@@ -314,7 +314,7 @@ class ReducedSolution:
         return bool(iterative)
 
     def _solve_iterative(self, N_yy, S_yk, S_kk, by, bk):
-        """The photo corrections and global multipliers by projected PCG (photolib.adjust.pcg); S is not formed,
+        """The photo corrections and global multipliers by projected PCG (photolib.leastsquares.pcg); S is not formed,
         so its condition is not known (nan) and blocks of its inverse are not available."""
         L, ny = self.L, 6 * self.L.n_photos
         operator = ReducedOperator(N_yy[:ny, :ny], self.eliminations, L.n_photos)
@@ -330,7 +330,7 @@ class ReducedSolution:
         self._Qzz = self._Qzy = None
 
     def global_conflict(self, direction):
-        """The ConstraintConflictError of a dependency in ``direction`` (photolib.adjust.singularity)."""
+        """The ConstraintConflictError of a dependency in ``direction`` (photolib.leastsquares.singularity)."""
         return global_conflict(self, direction)
 
     # -- elimination of the groups -----------------------------------------

@@ -1,8 +1,8 @@
-"""Singular bordered normal equations: a unit-free test, and why (photolib.adjust.reduction uses it).
+"""Singular bordered normal equations: a unit-free test, and why (photolib.leastsquares.reduction uses it).
 
 Whether a block [N C^T; C 0] of the bordered system is singular must not
 depend on the length unit, on the size of the network or on a uniform
-change of the sigmas.  :func:`~photolib.adjust.linalg.bordered_scale` gives the symmetric scaling D
+change of the sigmas.  :func:`~photolib.leastsquares.linalg.bordered_scale` gives the symmetric scaling D
 (Jacobi on N, constraint rows of unit norm) under which D M D is the same in
 all these cases; its condition number is tested against
 :data:`CONDITION_LIMIT`, and the solves use the same D.  A singular block is

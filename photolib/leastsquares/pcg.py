@@ -1,6 +1,6 @@
 """Preconditioned conjugate gradients on the reduced camera system (networks of many photos).
 
-After the elimination of the groups (photolib.adjust.reduction) the photo
+After the elimination of the groups (photolib.leastsquares.reduction) the photo
 corrections y and the global multipliers k solve the bordered reduced system::
 
     [ S  C^T ] [y]   [b]

@@ -1,6 +1,6 @@
 """Statistics of an adjustment: variance factor, redundancy numbers, data snooping.
 
-After the iterations (photolib.adjust.iterate) the observations l, with
+After the iterations (photolib.leastsquares.iterate) the observations l, with
 cofactor (variance) matrix Q_ll (a priori variance factor sigma0^2 = 1:
 the standard deviations are absolute), have residuals v and
 
@@ -288,7 +288,7 @@ def _condition_cofactors(lt, layout, solution):
 
 
 def compute(iteration, alpha=0.05, alpha0=0.001, beta0=0.80):
-    """Statistics of an :class:`~photolib.adjust.iterate.IterationResult`.
+    """Statistics of an :class:`~photolib.leastsquares.iterate.IterationResult`.
 
     Needs the cofactors Q_xx of the last solution (per group, from the
     reduced system); the cost grows with the number of observations times

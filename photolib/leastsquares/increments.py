@@ -1,6 +1,6 @@
 """Local rotation increments of the sequential system: R <- R(dtheta) R0 at any attitude.
 
-The Gauss-Helmert engine (photolib.adjust.dense) steps a rotation
+The Gauss-Helmert engine (photolib.leastsquares.dense) steps a rotation
 as a local increment where the paper's angles are singular: omega, phi,
 kappa of Eq. (1) (generated ``absolute_control_increment``) and the
 levelling omega, phi of R_phi R_omega, Eq. (15)-(22) (the generated

@@ -41,7 +41,7 @@ iteration costs O(number of points) plus one dense solve of order
 6 x photos.  :func:`solve_dense` solves the whole bordered system at once,
 as a reference for tiny problems and tests.
 
-The kernel is photolib.adjust: terms (the unknowns, terms and their
+The kernel is photolib.leastsquares: terms (the unknowns, terms and their
 linearization), layout (the ordering for the reduction), reduction
 (assembly and the reduced and dense solvers), singularity (the unit-free
 test of singular systems) and this module (the iterations).
@@ -73,7 +73,7 @@ class IterationResult:
 
 
 def shape_scales(units, values, scale):
-    """Size of a unit correction of each parameter of one shape, by its unit (photolib.adjust.terms.SHAPE_UNITS).
+    """Size of a unit correction of each parameter of one shape, by its unit (photolib.leastsquares.terms.SHAPE_UNITS).
 
     A length: the network size L; a pure number (a unit direction): 1; a
     squared length (the d of a sphere, Eq. (50)) varies like 2 L (L + |x|)

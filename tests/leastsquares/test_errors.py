@@ -1,12 +1,12 @@
-"""One error hierarchy for both systems (photolib.adjust.errors)."""
+"""One error hierarchy for both systems (photolib.leastsquares.errors)."""
 import ast
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from photolib.adjust import errors
-from photolib.adjust.errors import (AdjustmentError, ConstraintConflictError, ConvergenceError, DivergenceError,
+from photolib.leastsquares import errors
+from photolib.leastsquares.errors import (AdjustmentError, ConstraintConflictError, ConvergenceError, DivergenceError,
                                     InputError, NotDeterminedError, SingularSystemError)
 from photolib.model.control import ControlItem
 from photolib.sequential.planes import horizontal_planes
@@ -30,7 +30,7 @@ def test_every_error_class_of_the_kernel_is_defined_once_in_errors():
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ClassDef) and node.name in names:
                 homes.setdefault(node.name, []).append(path.relative_to(LIBRARY).as_posix())
-    assert homes == {n: ["adjust/errors.py"] for n in names}
+    assert homes == {n: ["leastsquares/errors.py"] for n in names}
 
 
 def test_the_sequential_engine_raises_the_shared_error_naming_the_items():

@@ -12,7 +12,7 @@
 * :func:`independent_rows`: the conditions that do not repeat earlier ones.
 * :func:`numerical_rank`: the rank from the singular values, relative to the largest.
 
-Imports numpy and photolib.adjust.errors only.
+Imports numpy and photolib.leastsquares.errors only.
 """
 import numpy as np
 

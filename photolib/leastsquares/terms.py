@@ -8,7 +8,7 @@ values) or a :class:`Fixed` constant.  :func:`linearize` evaluates every
 term at the current approximations and adjusted observations: F, the
 Jacobians B of the unknowns and, for observed terms, A = dF/dl, the
 cofactors Q and the weights W = (A Q A^T)^-1 of the combined
-(Gauss-Helmert) model of photolib.adjust.iterate.
+(Gauss-Helmert) model of photolib.leastsquares.iterate.
 """
 from dataclasses import dataclass, field
 
@@ -23,7 +23,7 @@ __all__ = ["SIZES", "SHAPE_UNITS", "Unknown", "Observed", "Fixed", "Term", "Para
     "matvec", "evaluate_term", "linearize", "residual_update", "weighted_square_sum", "zero_residuals"]
 
 SIZES = {"photo": 6, "point": 3, "shape": 4}     # shape: the least width of Parameters.shapes
-#: units of shape parameters (photolib.adjust.iterate scales their corrections by them)
+#: units of shape parameters (photolib.leastsquares.iterate scales their corrections by them)
 SHAPE_UNITS = ("length", "length^2", "1")
 
 
@@ -327,7 +327,7 @@ class _Linear:
 @dataclass
 class Linearization:
     parameters: Parameters
-    layout: object                # photolib.adjust.layout.Layout
+    layout: object                # photolib.leastsquares.layout.Layout
     terms: list                   # _Linear per layout term
     residuals: list               # per layout term: (N, n_l) or None
 

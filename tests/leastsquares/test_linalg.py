@@ -1,12 +1,12 @@
-"""The one linear-algebra helper module of both systems (photolib.adjust.linalg)."""
+"""The one linear-algebra helper module of both systems (photolib.leastsquares.linalg)."""
 import ast
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from photolib.adjust.errors import NotDeterminedError
-from photolib.adjust.linalg import (bordered_scale, equilibrated_condition, independent_rows, jacobi_conditions,
+from photolib.leastsquares.errors import NotDeterminedError
+from photolib.leastsquares.linalg import (bordered_scale, equilibrated_condition, independent_rows, jacobi_conditions,
                                     minimum_norm_solve, numerical_rank, scaled_condition, scaled_inverse)
 
 LIBRARY = Path(__file__).resolve().parents[2] / "photolib"
@@ -27,7 +27,7 @@ def test_each_helper_is_written_once():
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.FunctionDef) and node.name.lstrip("_") in HELPERS:
                 homes.setdefault(node.name.lstrip("_"), []).append(path.relative_to(LIBRARY).as_posix())
-    assert homes == {n: ["adjust/linalg.py"] for n in HELPERS}
+    assert homes == {n: ["leastsquares/linalg.py"] for n in HELPERS}
 
 
 @pytest.mark.parametrize("factor", [1e-3, 1.0, 1e3])
