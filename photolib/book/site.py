@@ -96,22 +96,22 @@ REFERENCES = (
     ("Mikhail 1970", "E. M. Mikhail (1970). Relative control for extraterrestrial work. "
                      "Photogrammetric Engineering 36(4), 381-396.", "every chapter"),
     ("Mikhail, Bethel & McGlone 2001", "E. M. Mikhail, J. S. Bethel, J. C. McGlone (2001). Introduction to "
-                                       "Modern Photogrammetry. Wiley.", "00, 10-15, 20, 22"),
+                                       "Modern Photogrammetry. Wiley.", "00, 01, 10-15, 20-22, 26, 30"),
     ("Förstner & Wrobel 2016", "W. Förstner, B. P. Wrobel (2016). Photogrammetric Computer Vision. Springer.",
-     "00, 20, 22, 25, 26"),
-    ("McGlone 2013", "J. C. McGlone (ed.) (2013). Manual of Photogrammetry, 6th ed. ASPRS.", "00, 20, 40"),
+     "00, 01, 11, 13, 15, 20, 22-26, 30"),
+    ("McGlone 2013", "J. C. McGlone (ed.) (2013). Manual of Photogrammetry, 6th ed. ASPRS.", "00, 01, 20, 40"),
     ("Wolf, Dewitt & Wilkinson 2014", "P. R. Wolf, B. A. Dewitt, B. E. Wilkinson (2014). Elements of "
                                       "Photogrammetry with Applications in GIS, 4th ed. McGraw-Hill.",
-     "10-13, 20"),
+     "00, 01, 10-15, 20"),
     ("Luhmann et al. 2020", "T. Luhmann, S. Robson, S. Kyle, J. Boehm (2020). Close-Range Photogrammetry and 3D "
-                            "Imaging, 3rd ed. De Gruyter.", "21-26, 40"),
+                            "Imaging, 3rd ed. De Gruyter.", "00, 14, 21, 25, 26, 30, 40"),
     ("Baarda 1968", "W. Baarda (1968). A Testing Procedure for Use in Geodetic Networks. Netherlands Geodetic "
-                    "Commission, Publications on Geodesy 2(5).", "26, 40"),
+                    "Commission, Publications on Geodesy 2(5).", "21, 24, 26, 40"),
     ("Triggs et al. 2000", "B. Triggs, P. McLauchlan, R. Hartley, A. Fitzgibbon (2000). Bundle adjustment - a "
                            "modern synthesis. Vision Algorithms: Theory and Practice, LNCS 1883, 298-372.",
-     "20, 22, 26"),
+     "20, 22, 26, 30"),
     ("Ghilani 2017", "C. D. Ghilani (2017). Adjustment Computations: Spatial Data Analysis, 6th ed. Wiley.",
-     "10, 20-24"),
+     "10-15, 20-24"),
     ("Agarwal et al. 2010", "S. Agarwal, N. Snavely, S. M. Seitz, R. Szeliski (2010). Bundle adjustment in the "
                             "large. ECCV 2010, LNCS 6312, 29-42.", "the BAL data (data/bal/)"),
 )
