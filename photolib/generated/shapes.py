@@ -175,7 +175,83 @@ SPECS = {'sphere': {'eq': '50,52',
                          'note': 'Not in the paper: a shape of extraterrestrial hardware (a pipe, '
                                  'a mast), written like the sphere of Eq. (50): a condition per '
                                  "point with the shape's parameters as extra unknowns.",
-                         'printed': ''}}
+                         'printed': ''},
+ 'rectangle': {'eq': '50',
+               'name': 'rectangle',
+               'kind': 'constraint',
+               'title': 'points 1, 2, 3, i the corners of a rectangle in order (a parallelogram '
+                        'with a right angle at 2)',
+               'rows': 4,
+               'rank_per_instance': 4,
+               'blocks': [('point_1', 'object_point', 3),
+                          ('point_2', 'object_point', 3),
+                          ('point_3', 'object_point', 3),
+                          ('point_i', 'object_point', 3)],
+               'shared': 3,
+               'repeat': True,
+               'min_points': 4,
+               'count': '4 for the four corners (8 degrees of freedom of 12 coordinates)',
+               'generated': 'photolib.generated.shapes.rectangle',
+               'note': "Not in the paper as an equation: its 'known shape' of distinct points (a "
+                       'rectangle, a square), written on the points alone, squared distances as in '
+                       'Eq. (30).',
+               'printed': ''},
+ 'square': {'eq': '50',
+            'name': 'square',
+            'kind': 'constraint',
+            'title': 'points 1, 2, 3, i the corners of a square in order',
+            'rows': 5,
+            'rank_per_instance': 5,
+            'blocks': [('point_1', 'object_point', 3),
+                       ('point_2', 'object_point', 3),
+                       ('point_3', 'object_point', 3),
+                       ('point_i', 'object_point', 3)],
+            'shared': 3,
+            'repeat': True,
+            'min_points': 4,
+            'count': '5 for the four corners (7 degrees of freedom of 12 coordinates)',
+            'generated': 'photolib.generated.shapes.square',
+            'note': "Not in the paper as an equation: its 'known shape' of distinct points (a "
+                    'rectangle, a square), written on the points alone, squared distances as in '
+                    'Eq. (30).',
+            'printed': ''},
+ 'rectangle_sides': {'eq': '30',
+                     'name': 'rectangle_sides',
+                     'kind': 'observed',
+                     'title': 'known sides a = |P1 P2| and b = |P2 P3| of a rectangle',
+                     'rows': 2,
+                     'rank_per_instance': 2,
+                     'blocks': [('point_1', 'object_point', 3),
+                                ('point_2', 'object_point', 3),
+                                ('point_3', 'object_point', 3),
+                                ('sides', 'observation', 2)],
+                     'shared': 0,
+                     'repeat': False,
+                     'min_points': 3,
+                     'count': '2 per rectangle of known size',
+                     'generated': 'photolib.generated.shapes.rectangle_sides',
+                     'note': "Not in the paper as an equation: its 'known shape' of distinct "
+                             'points (a rectangle, a square), written on the points alone, squared '
+                             'distances as in Eq. (30).',
+                     'printed': ''},
+ 'square_side': {'eq': '30',
+                 'name': 'square_side',
+                 'kind': 'observed',
+                 'title': 'known side a = |P1 P2| of a square',
+                 'rows': 1,
+                 'rank_per_instance': 1,
+                 'blocks': [('point_1', 'object_point', 3),
+                            ('point_2', 'object_point', 3),
+                            ('side', 'observation', 1)],
+                 'shared': 0,
+                 'repeat': False,
+                 'min_points': 2,
+                 'count': '1 per square of known size',
+                 'generated': 'photolib.generated.shapes.square_side',
+                 'note': "Not in the paper as an equation: its 'known shape' of distinct points (a "
+                         'rectangle, a square), written on the points alone, squared distances as '
+                         'in Eq. (30).',
+                 'printed': ''}}
 
 
 def sphere(point_j, sphere):
@@ -1236,4 +1312,305 @@ def cylinder_similarity(orientation, cylinder, cylinder_observed, reduction_poin
     J['cylinder_observed'][..., 4, 4] = -1
     J['cylinder_observed'][..., 5, 5] = -1
     J['cylinder_observed'][..., 6, 6] = -1
+    return F, J
+
+
+def rectangle(point_1, point_2, point_3, point_i):
+    """Eq. (50): points 1, 2, 3, i the corners of a rectangle in order (a parallelogram with a
+    right angle at 2).
+
+    P1 - P2 + P3 - Pi = 0 (a parallelogram, 3 rows) and (P2 - P1).(P3 - P2) = 0 (a right
+    angle at corner 2): a rectangle of unknown size. Invariant under the similarity of Eq.
+    (1), so it fixes none of the seven parameters.
+
+    Blocks: point_1 (object_point) = (X_1, Y_1, Z_1); point_2 (object_point) = (X_2, Y_2,
+    Z_2); point_3 (object_point) = (X_3, Y_3, Z_3); point_i (object_point) = (X_i, Y_i,
+    Z_i).
+    Independent conditions: 4 for the four corners (8 degrees of freedom of 12 coordinates).
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = X_1 - X_2 + X_3 - X_i
+        F[1] = Y_1 - Y_2 + Y_3 - Y_i
+        F[2] = Z_1 - Z_2 + Z_3 - Z_i
+        F[3] = (-X_1 + X_2)*(-X_2 + X_3) + (-Y_1 + Y_2)*(-Y_2 + Y_3) + (-Z_1 + Z_2)*(-Z_2 +
+        Z_3)
+
+    Note: Not in the paper as an equation: its 'known shape' of distinct points (a
+    rectangle, a square), written on the points alone, squared distances as in Eq. (30).
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    point_1 = np.asarray(point_1, dtype=float)
+    point_2 = np.asarray(point_2, dtype=float)
+    point_3 = np.asarray(point_3, dtype=float)
+    point_i = np.asarray(point_i, dtype=float)
+    X_1 = point_1[..., 0]
+    Y_1 = point_1[..., 1]
+    Z_1 = point_1[..., 2]
+    X_2 = point_2[..., 0]
+    Y_2 = point_2[..., 1]
+    Z_2 = point_2[..., 2]
+    X_3 = point_3[..., 0]
+    Y_3 = point_3[..., 1]
+    Z_3 = point_3[..., 2]
+    X_i = point_i[..., 0]
+    Y_i = point_i[..., 1]
+    Z_i = point_i[..., 2]
+    shape = np.broadcast_shapes(point_1.shape[:-1], point_2.shape[:-1], point_3.shape[:-1], point_i.shape[:-1])
+    t0 = X_1 - X_2
+    t1 = Y_1 - Y_2
+    t2 = Z_1 - Z_2
+    t3 = X_2 - X_3
+    t4 = Y_2 - Y_3
+    t5 = Z_2 - Z_3
+    F = np.empty(shape + (4,))
+    F[..., 0] = X_3 - X_i + t0
+    F[..., 1] = Y_3 - Y_i + t1
+    F[..., 2] = Z_3 - Z_i + t2
+    F[..., 3] = t0*t3 + t1*t4 + t2*t5
+    J = {}
+    J['point_1'] = np.zeros(shape + (4, 3))
+    J['point_1'][..., 0, 0] = 1
+    J['point_1'][..., 1, 1] = 1
+    J['point_1'][..., 2, 2] = 1
+    J['point_1'][..., 3, 0] = t3
+    J['point_1'][..., 3, 1] = t4
+    J['point_1'][..., 3, 2] = t5
+    J['point_2'] = np.zeros(shape + (4, 3))
+    J['point_2'][..., 0, 0] = -1
+    J['point_2'][..., 1, 1] = -1
+    J['point_2'][..., 2, 2] = -1
+    J['point_2'][..., 3, 0] = X_1 - 2*X_2 + X_3
+    J['point_2'][..., 3, 1] = Y_1 - 2*Y_2 + Y_3
+    J['point_2'][..., 3, 2] = Z_1 - 2*Z_2 + Z_3
+    J['point_3'] = np.zeros(shape + (4, 3))
+    J['point_3'][..., 0, 0] = 1
+    J['point_3'][..., 1, 1] = 1
+    J['point_3'][..., 2, 2] = 1
+    J['point_3'][..., 3, 0] = -t0
+    J['point_3'][..., 3, 1] = -t1
+    J['point_3'][..., 3, 2] = -t2
+    J['point_i'] = np.zeros(shape + (4, 3))
+    J['point_i'][..., 0, 0] = -1
+    J['point_i'][..., 1, 1] = -1
+    J['point_i'][..., 2, 2] = -1
+    return F, J
+
+
+def square(point_1, point_2, point_3, point_i):
+    """Eq. (50): points 1, 2, 3, i the corners of a square in order.
+
+    The rectangle's four conditions and |P2 - P1|^2 - |P3 - P2|^2 = 0 (equal sides).
+
+    Blocks: point_1 (object_point) = (X_1, Y_1, Z_1); point_2 (object_point) = (X_2, Y_2,
+    Z_2); point_3 (object_point) = (X_3, Y_3, Z_3); point_i (object_point) = (X_i, Y_i,
+    Z_i).
+    Independent conditions: 5 for the four corners (7 degrees of freedom of 12 coordinates).
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = X_1 - X_2 + X_3 - X_i
+        F[1] = Y_1 - Y_2 + Y_3 - Y_i
+        F[2] = Z_1 - Z_2 + Z_3 - Z_i
+        F[3] = (-X_1 + X_2)*(-X_2 + X_3) + (-Y_1 + Y_2)*(-Y_2 + Y_3) + (-Z_1 + Z_2)*(-Z_2 +
+        Z_3)
+        F[4] = (-X_1 + X_2)**2 - (-X_2 + X_3)**2 + (-Y_1 + Y_2)**2 - (-Y_2 + Y_3)**2 + (-Z_1
+        + Z_2)**2 - (-Z_2 + Z_3)**2
+
+    Note: Not in the paper as an equation: its 'known shape' of distinct points (a
+    rectangle, a square), written on the points alone, squared distances as in Eq. (30).
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    point_1 = np.asarray(point_1, dtype=float)
+    point_2 = np.asarray(point_2, dtype=float)
+    point_3 = np.asarray(point_3, dtype=float)
+    point_i = np.asarray(point_i, dtype=float)
+    X_1 = point_1[..., 0]
+    Y_1 = point_1[..., 1]
+    Z_1 = point_1[..., 2]
+    X_2 = point_2[..., 0]
+    Y_2 = point_2[..., 1]
+    Z_2 = point_2[..., 2]
+    X_3 = point_3[..., 0]
+    Y_3 = point_3[..., 1]
+    Z_3 = point_3[..., 2]
+    X_i = point_i[..., 0]
+    Y_i = point_i[..., 1]
+    Z_i = point_i[..., 2]
+    shape = np.broadcast_shapes(point_1.shape[:-1], point_2.shape[:-1], point_3.shape[:-1], point_i.shape[:-1])
+    t0 = X_1 - X_2
+    t1 = Y_1 - Y_2
+    t2 = Z_1 - Z_2
+    t3 = -X_3
+    t4 = X_2 + t3
+    t5 = -Y_3
+    t6 = Y_2 + t5
+    t7 = -Z_3
+    t8 = Z_2 + t7
+    F = np.empty(shape + (5,))
+    F[..., 0] = X_3 - X_i + t0
+    F[..., 1] = Y_3 - Y_i + t1
+    F[..., 2] = Z_3 - Z_i + t2
+    F[..., 3] = t0*t4 + t1*t6 + t2*t8
+    F[..., 4] = t0**2 + t1**2 + t2**2 - t4**2 - t6**2 - t8**2
+    J = {}
+    J['point_1'] = np.zeros(shape + (5, 3))
+    J['point_1'][..., 0, 0] = 1
+    J['point_1'][..., 1, 1] = 1
+    J['point_1'][..., 2, 2] = 1
+    J['point_1'][..., 3, 0] = t4
+    J['point_1'][..., 3, 1] = t6
+    J['point_1'][..., 3, 2] = t8
+    J['point_1'][..., 4, 0] = 2*t0
+    J['point_1'][..., 4, 1] = 2*t1
+    J['point_1'][..., 4, 2] = 2*t2
+    J['point_2'] = np.zeros(shape + (5, 3))
+    J['point_2'][..., 0, 0] = -1
+    J['point_2'][..., 1, 1] = -1
+    J['point_2'][..., 2, 2] = -1
+    J['point_2'][..., 3, 0] = X_1 - 2*X_2 + X_3
+    J['point_2'][..., 3, 1] = Y_1 - 2*Y_2 + Y_3
+    J['point_2'][..., 3, 2] = Z_1 - 2*Z_2 + Z_3
+    J['point_2'][..., 4, 0] = -2*X_1 - 2*t3
+    J['point_2'][..., 4, 1] = -2*Y_1 - 2*t5
+    J['point_2'][..., 4, 2] = -2*Z_1 - 2*t7
+    J['point_3'] = np.zeros(shape + (5, 3))
+    J['point_3'][..., 0, 0] = 1
+    J['point_3'][..., 1, 1] = 1
+    J['point_3'][..., 2, 2] = 1
+    J['point_3'][..., 3, 0] = -t0
+    J['point_3'][..., 3, 1] = -t1
+    J['point_3'][..., 3, 2] = -t2
+    J['point_3'][..., 4, 0] = 2*t4
+    J['point_3'][..., 4, 1] = 2*t6
+    J['point_3'][..., 4, 2] = 2*t8
+    J['point_i'] = np.zeros(shape + (5, 3))
+    J['point_i'][..., 0, 0] = -1
+    J['point_i'][..., 1, 1] = -1
+    J['point_i'][..., 2, 2] = -1
+    return F, J
+
+
+def rectangle_sides(point_1, point_2, point_3, sides):
+    """Eq. (30): known sides a = |P1 P2| and b = |P2 P3| of a rectangle.
+
+    As Eq. (30) for two sides: F = a^2 - |P2 - P1|^2 = 0, b^2 - |P3 - P2|^2 = 0 (observed a,
+    b).
+
+    Blocks: point_1 (object_point) = (X_1, Y_1, Z_1); point_2 (object_point) = (X_2, Y_2,
+    Z_2); point_3 (object_point) = (X_3, Y_3, Z_3); sides (observation) = (a_r, b_r).
+    Independent conditions: 2 per rectangle of known size.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = a_r**2 - (-X_1 + X_2)**2 - (-Y_1 + Y_2)**2 - (-Z_1 + Z_2)**2
+        F[1] = b_r**2 - (-X_2 + X_3)**2 - (-Y_2 + Y_3)**2 - (-Z_2 + Z_3)**2
+
+    Note: Not in the paper as an equation: its 'known shape' of distinct points (a
+    rectangle, a square), written on the points alone, squared distances as in Eq. (30).
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    point_1 = np.asarray(point_1, dtype=float)
+    point_2 = np.asarray(point_2, dtype=float)
+    point_3 = np.asarray(point_3, dtype=float)
+    sides = np.asarray(sides, dtype=float)
+    X_1 = point_1[..., 0]
+    Y_1 = point_1[..., 1]
+    Z_1 = point_1[..., 2]
+    X_2 = point_2[..., 0]
+    Y_2 = point_2[..., 1]
+    Z_2 = point_2[..., 2]
+    X_3 = point_3[..., 0]
+    Y_3 = point_3[..., 1]
+    Z_3 = point_3[..., 2]
+    a_r = sides[..., 0]
+    b_r = sides[..., 1]
+    shape = np.broadcast_shapes(point_1.shape[:-1], point_2.shape[:-1], point_3.shape[:-1], sides.shape[:-1])
+    t0 = X_1 - X_2
+    t1 = Y_1 - Y_2
+    t2 = Z_1 - Z_2
+    t3 = X_2 - X_3
+    t4 = Y_2 - Y_3
+    t5 = Z_2 - Z_3
+    F = np.empty(shape + (2,))
+    F[..., 0] = a_r**2 - t0**2 - t1**2 - t2**2
+    F[..., 1] = b_r**2 - t3**2 - t4**2 - t5**2
+    J = {}
+    J['point_1'] = np.zeros(shape + (2, 3))
+    J['point_1'][..., 0, 0] = -2*t0
+    J['point_1'][..., 0, 1] = -2*t1
+    J['point_1'][..., 0, 2] = -2*t2
+    J['point_2'] = np.zeros(shape + (2, 3))
+    J['point_2'][..., 0, 0] = 2*t0
+    J['point_2'][..., 0, 1] = 2*t1
+    J['point_2'][..., 0, 2] = 2*t2
+    J['point_2'][..., 1, 0] = -2*t3
+    J['point_2'][..., 1, 1] = -2*t4
+    J['point_2'][..., 1, 2] = -2*t5
+    J['point_3'] = np.zeros(shape + (2, 3))
+    J['point_3'][..., 1, 0] = 2*t3
+    J['point_3'][..., 1, 1] = 2*t4
+    J['point_3'][..., 1, 2] = 2*t5
+    J['sides'] = np.zeros(shape + (2, 2))
+    J['sides'][..., 0, 0] = 2*a_r
+    J['sides'][..., 1, 1] = 2*b_r
+    return F, J
+
+
+def square_side(point_1, point_2, side):
+    """Eq. (30): known side a = |P1 P2| of a square.
+
+    As Eq. (30): F = a^2 - |P2 - P1|^2 = 0 (observed a).
+
+    Blocks: point_1 (object_point) = (X_1, Y_1, Z_1); point_2 (object_point) = (X_2, Y_2,
+    Z_2); side (observation) = (a_s).
+    Independent conditions: 1 per square of known size.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = a_s**2 - (-X_1 + X_2)**2 - (-Y_1 + Y_2)**2 - (-Z_1 + Z_2)**2
+
+    Note: Not in the paper as an equation: its 'known shape' of distinct points (a
+    rectangle, a square), written on the points alone, squared distances as in Eq. (30).
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    point_1 = np.asarray(point_1, dtype=float)
+    point_2 = np.asarray(point_2, dtype=float)
+    side = np.asarray(side, dtype=float)
+    X_1 = point_1[..., 0]
+    Y_1 = point_1[..., 1]
+    Z_1 = point_1[..., 2]
+    X_2 = point_2[..., 0]
+    Y_2 = point_2[..., 1]
+    Z_2 = point_2[..., 2]
+    a_s = side
+    shape = np.broadcast_shapes(point_1.shape[:-1], point_2.shape[:-1], side.shape)
+    t0 = X_1 - X_2
+    t1 = Y_1 - Y_2
+    t2 = Z_1 - Z_2
+    F = np.empty(shape + (1,))
+    F[..., 0] = a_s**2 - t0**2 - t1**2 - t2**2
+    J = {}
+    J['point_1'] = np.zeros(shape + (1, 3))
+    J['point_1'][..., 0, 0] = -2*t0
+    J['point_1'][..., 0, 1] = -2*t1
+    J['point_1'][..., 0, 2] = -2*t2
+    J['point_2'] = np.zeros(shape + (1, 3))
+    J['point_2'][..., 0, 0] = 2*t0
+    J['point_2'][..., 0, 1] = 2*t1
+    J['point_2'][..., 0, 2] = 2*t2
+    J['side'] = np.zeros(shape + (1, 1))
+    J['side'][..., 0, 0] = 2*a_s
     return F, J

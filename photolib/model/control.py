@@ -18,6 +18,8 @@ horizontal_line >= 2 ids               Eq. (22), (41)-(43)
 line           >= 3 ids                inclined / general line, Eq. (44)-(46)
 sphere         >= 5 ids                value: radius if known, Eq. (50)-(52)
 circle         >= 4 ids                value: radius if known, Eq. (53)-(54)
+rectangle      4 ids, corners in order value: sides [a, b] if known
+square         4 ids, corners in order value: side a if known
 control_point  1 id                    coordinates (X, Y, Z), None where unknown
 ============== ======================= =========================================
 
@@ -89,14 +91,24 @@ class ControlItem:
                     raise ControlError(f"{self.label}: standard deviation {s} must be positive and finite")
             return
         if self.value is not None:
-            v = float(self.value)
-            if not math.isfinite(v):
-                raise ControlError(f"{self.label}: value {self.value} is not finite")
-            if KIND_TABLE[self.kind].unit == "length" and v <= 0:
-                raise ControlError(f"{self.label}: a known length must be positive, got {v}")
-            if KIND_TABLE[self.kind].unit == "angle" and not (0.0 < v < math.pi):
-                raise ControlError(f"{self.label}: an angle must lie strictly between 0 and pi, got {v}")
+            for v in self._numbers(self.value, "value"):     # a rectangle's sides [a, b]: each a length
+                if not math.isfinite(v):
+                    raise ControlError(f"{self.label}: value {self.value} is not finite")
+                if KIND_TABLE[self.kind].unit == "length" and v <= 0:
+                    raise ControlError(f"{self.label}: a known length must be positive, got {v}")
+                if KIND_TABLE[self.kind].unit == "angle" and not (0.0 < v < math.pi):
+                    raise ControlError(f"{self.label}: an angle must lie strictly between 0 and pi, got {v}")
         elif KIND_TABLE[self.kind].value == "required":
             raise ControlError(f"{self.label}: needs its known value")
-        if self.sigma is not None and not (math.isfinite(self.sigma) and self.sigma > 0):
-            raise ControlError(f"{self.label}: standard deviation {self.sigma} must be positive and finite")
+        if self.sigma is not None:
+            for s in self._numbers(self.sigma, "standard deviation"):
+                if not (math.isfinite(s) and s > 0):
+                    raise ControlError(f"{self.label}: standard deviation {self.sigma} must be positive and finite")
+
+    def _numbers(self, value, what):
+        """A number or a list of numbers as floats; ControlError naming the item otherwise."""
+        values = value if isinstance(value, (tuple, list)) else (value,)
+        try:
+            return [float(v) for v in values]
+        except (TypeError, ValueError):
+            raise ControlError(f"{self.label}: {what} {value!r} is not a number or a list of numbers") from None

@@ -29,7 +29,7 @@ This module imports nothing from photolib.
 """
 from dataclasses import dataclass
 
-__all__ = ["Kind", "Shape", "SHAPE_KINDS", "KIND_TABLE", "KINDS", "kind", "START_PRIORITY", "KIND_COLOURS", "UNITS", "VALUE_RULES"]
+__all__ = ["Kind", "Shape", "SHAPE_KINDS", "KIND_TABLE", "KINDS", "kind", "valued_condition", "START_PRIORITY", "KIND_COLOURS", "UNITS", "VALUE_RULES"]
 
 UNITS = ("length", "angle", "coordinates", None)
 VALUE_RULES = ("required", "optional", "none")
@@ -150,6 +150,10 @@ _ROWS = (
          Shape((("X_a", "length"), ("Y_a", "length"), ("Z_a", "length"), ("d_x", "1"), ("d_y", "1"), ("d_z", "1"),
                 ("r_c", "length")), "axis point", 3, ("cylinder",), ("cylinder_axis",), "cylinder_radius", "r_c",
                "cylinder_similarity", "conditions", "conditions")),
+    Kind("rectangle", 4, 4, "length", "optional", False, (), False, (("rectangle", 4),),
+         ("rectangle", "rectangle_sides"), (), 14, "goldenrod"),
+    Kind("square", 4, 4, "length", "optional", False, (), False, (("square", 4),),
+         ("square", "square_side"), (), 15, "darkgoldenrod"),
     Kind("control_point", 1, 1, "coordinates", "required", True, (), False, (),
          ("point_coordinates", "observed_exterior"), ("absolute_control",), 0, "tab:orange"),
 )
@@ -171,3 +175,12 @@ def kind(name):
         return KIND_TABLE[name]
     except KeyError:
         raise KeyError(f"unknown control kind {name!r}; known kinds: {', '.join(KINDS)}") from None
+
+
+def valued_condition(name):
+    """The condition of an observed value of a kind of distinct points without shape parameters (a
+    rectangle's sides): its one simultaneous condition beyond its patterns."""
+    row = kind(name)
+    laid_out = {condition for condition, _ in row.patterns}
+    (condition,) = [c for c in row.simultaneous if c not in laid_out]
+    return condition

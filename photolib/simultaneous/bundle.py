@@ -53,7 +53,7 @@ import numpy as np
 from .. import conditions
 from ..leastsquares import iterate, layout as adjust_layout, terms as adjust_terms
 from ..model.control import ControlError, ControlItem
-from ..model.kinds import KIND_TABLE
+from ..model.kinds import KIND_TABLE, valued_condition
 from . import datum as datum_module
 from .approach import angle_band, approach_start, needs_approach
 from .bundle_result import BundleResult
@@ -296,6 +296,15 @@ class Bundle:
             patterns()                        # the plane of a horizontal or vertical angle
         elif KIND_TABLE[kind].constraint:
             patterns()
+        elif KIND_TABLE[kind].shape is None and KIND_TABLE[kind].patterns:    # a shape of distinct points
+            self._check_corners(item, ids)
+            patterns()                        # the rectangle's, the square's conditions on its corners
+            if item.value is not None:        # its known sides: the kind's one condition beyond its patterns
+                name = valued_condition(kind)
+                block, _, size = next(b for b in conditions.spec(name)["blocks"] if b[1] == "observation")
+                if np.size(item.value) != size:
+                    raise BundleError(f"{item.label}: needs {size} value(s) ({block}), got {item.value}")
+                add(name, ids[:len(conditions.point_blocks(name))], item.value, item.sigma)
         elif KIND_TABLE[kind].shape is not None:        # its conditions, internal conditions and known radius
             row = KIND_TABLE[kind].shape
             shape = ("shape", len(shapes))
@@ -314,6 +323,16 @@ class Bundle:
         else:
             raise ControlError(f"{item.label}: kind {kind!r} is not used by the simultaneous system")
         return out
+
+    def _check_corners(self, item, ids):
+        """Refuse corners of a rectangle or a square whose approximations lie on one line (no right angle)."""
+        X = np.array([self._position(r) for r in ids], dtype=float)
+        if not np.isfinite(X).all():
+            return
+        size = np.linalg.svd(X - X.mean(axis=0), compute_uv=False)
+        if size[1] <= 1e-6 * size[0]:
+            raise BundleError(f"{item.label}: its corners {', '.join(map(str, item.points))} lie on one line: "
+                              f"they make no {item.kind}")
 
     def _check_angle(self, item, ids):
         """Refuse an angle too near 0 or pi, observed or in the approximations (see :func:`angle_band`)."""

@@ -1,4 +1,5 @@
-"""Known shapes without distinct points: sphere and circle, Eq. (50)-(54); the cylinder (not in the paper)."""
+"""Known shapes without distinct points: sphere and circle, Eq. (50)-(54); the cylinder (not in the paper);
+known shapes of distinct points: the rectangle and the square, with and without dimensions."""
 import numpy as np
 import sympy as sp
 
@@ -295,3 +296,110 @@ def _cylinder_similarity():
 
 
 CONDITIONS += [_cylinder(), _cylinder_axis(), _cylinder_radius(), _cylinder_similarity()]
+
+
+# Discrete shapes (issue 13; the paper names "known shapes" of distinct points without writing their
+# conditions): a rectangle A, B, C, D in order has 12 coordinates and 8 degrees of freedom (3 position,
+# 3 attitude, 2 sides), so 4 conditions; a square one more. Conditions on object points only, like the planes.
+_POLYGON_NOTE = ("Not in the paper as an equation: its 'known shape' of distinct points (a rectangle, a "
+                 "square), written on the points alone, squared distances as in Eq. (30).")
+sides = Block("sides", "observation", sp.symbols("a_r b_r", positive=True))
+side = Block("side", "observation", (sp.Symbol("a_s", positive=True),))
+
+
+def _corners():
+    return [sp.Matrix(p.symbols) for p in (p1, p2, p3, pi)]
+
+
+def _rectangle_rows():
+    A, B, C, D = _corners()
+    return list(A - B + C - D) + [(B - A).dot(C - B)]
+
+
+# test data of the rectangle and the square (photolib.symbolic.instances)
+
+def _corners_nearly_coincident(a, rng, n):            # a rectangle of sides 1e-3
+    for k in ("2", "3", "i"):
+        if f"point_{k}" in a:
+            a[f"point_{k}"] = nearly_coincident(rng, a["point_1"])
+
+
+def _sides_nearly_zero(a, rng, n):
+    _corners_nearly_coincident(a, rng, n)
+    block = "sides" if "sides" in a else "side"
+    a[block] = TINY * rng.uniform(0.5, 1.5, a[block].shape)
+
+
+def _on_rectangle(rng, n, square=False):
+    """Corners A, B, C of a rectangle (a square) and D = A - B + C for every further point; off: out of its plane."""
+    e1, e2, e3 = frame(rng)
+    width = rng.uniform(2, 6)
+    height = width if square else rng.uniform(1, 1.8) * width
+    A = rng.uniform(-5, 5, 3)
+    B = A + width * e1
+    C = B + height * e2
+    return np.vstack([A, B, C] + [A - B + C] * (n - 3)), None, e3
+
+
+def _on_square(rng, n):
+    return _on_rectangle(rng, n, square=True)
+
+
+def _rectangle():
+    return Condition(
+        eq="50", name="rectangle", family="shapes", kind="constraint",
+        near_degenerate=_corners_nearly_coincident, true_geometry=_on_rectangle,
+        title="points 1, 2, 3, i the corners of a rectangle in order (a parallelogram with a right angle at 2)",
+        blocks=[p1, p2, p3, pi], expression=sp.Matrix(_rectangle_rows()),
+        count="4 for the four corners (8 degrees of freedom of 12 coordinates)",
+        independent=lambda n: 3 * (n - 3) + 1, min_points=4, shared=3, repeat=True,
+        doc=("P1 - P2 + P3 - Pi = 0 (a parallelogram, 3 rows) and (P2 - P1).(P3 - P2) = 0 (a right angle "
+             "at corner 2): a rectangle of unknown size. Invariant under the similarity of Eq. (1), so it "
+             "fixes none of the seven parameters."),
+        note=_POLYGON_NOTE,
+    )
+
+
+def _square():
+    A, B, C, _ = _corners()
+    return Condition(
+        eq="50", name="square", family="shapes", kind="constraint",
+        near_degenerate=_corners_nearly_coincident, true_geometry=_on_square,
+        title="points 1, 2, 3, i the corners of a square in order",
+        blocks=[p1, p2, p3, pi], expression=sp.Matrix(_rectangle_rows() + [(B - A).dot(B - A) - (C - B).dot(C - B)]),
+        count="5 for the four corners (7 degrees of freedom of 12 coordinates)",
+        independent=lambda n: 3 * (n - 3) + 2, min_points=4, shared=3, repeat=True,
+        doc="The rectangle's four conditions and |P2 - P1|^2 - |P3 - P2|^2 = 0 (equal sides).",
+        note=_POLYGON_NOTE,
+    )
+
+
+def _rectangle_sides():
+    A, B, C = (sp.Matrix(p.symbols) for p in (p1, p2, p3))
+    a_r, b_r = sides.symbols
+    return Condition(
+        eq="30", name="rectangle_sides", family="shapes", kind="observed",
+        near_degenerate=_sides_nearly_zero,
+        title="known sides a = |P1 P2| and b = |P2 P3| of a rectangle",
+        blocks=[p1, p2, p3, sides], expression=sp.Matrix([a_r**2 - (B - A).dot(B - A), b_r**2 - (C - B).dot(C - B)]),
+        count="2 per rectangle of known size", independent=lambda n: 2, min_points=3,
+        doc="As Eq. (30) for two sides: F = a^2 - |P2 - P1|^2 = 0, b^2 - |P3 - P2|^2 = 0 (observed a, b).",
+        note=_POLYGON_NOTE,
+    )
+
+
+def _square_side():
+    A, B = (sp.Matrix(p.symbols) for p in (p1, p2))
+    a_s = side.symbols[0]
+    return Condition(
+        eq="30", name="square_side", family="shapes", kind="observed",
+        near_degenerate=_sides_nearly_zero,
+        title="known side a = |P1 P2| of a square",
+        blocks=[p1, p2, side], expression=sp.Matrix([a_s**2 - (B - A).dot(B - A)]),
+        count="1 per square of known size", independent=lambda n: 1, min_points=2,
+        doc="As Eq. (30): F = a^2 - |P2 - P1|^2 = 0 (observed a).",
+        note=_POLYGON_NOTE,
+    )
+
+
+CONDITIONS += [_rectangle(), _square(), _rectangle_sides(), _square_side()]
