@@ -91,16 +91,23 @@ class ControlItem:
                     raise ControlError(f"{self.label}: standard deviation {s} must be positive and finite")
             return
         if self.value is not None:
-            for v in self._numbers(self.value, "value"):     # a rectangle's sides [a, b]: each a length
+            values = self._numbers(self.value, "value")      # a rectangle's sides [a, b]: each a length
+            for v in values:
                 if not math.isfinite(v):
                     raise ControlError(f"{self.label}: value {self.value} is not finite")
                 if KIND_TABLE[self.kind].unit == "length" and v <= 0:
                     raise ControlError(f"{self.label}: a known length must be positive, got {v}")
                 if KIND_TABLE[self.kind].unit == "angle" and not (0.0 < v < math.pi):
                     raise ControlError(f"{self.label}: an angle must lie strictly between 0 and pi, got {v}")
+            count = KIND_TABLE[self.kind].values
+            if len(values) != count or (count == 1 and isinstance(self.value, (tuple, list))):
+                raise ControlError(f"{self.label}: needs {'one number' if count == 1 else f'{count} numbers'} "
+                                   f"as its value, got {self.value!r}")
         elif KIND_TABLE[self.kind].value == "required":
             raise ControlError(f"{self.label}: needs its known value")
         if self.sigma is not None:
+            if isinstance(self.sigma, (tuple, list)) and len(self.sigma) != KIND_TABLE[self.kind].values:
+                raise ControlError(f"{self.label}: needs one standard deviation or one per value, got {self.sigma!r}")
             for s in self._numbers(self.sigma, "standard deviation"):
                 if not (math.isfinite(s) and s > 0):
                     raise ControlError(f"{self.label}: standard deviation {self.sigma} must be positive and finite")

@@ -21,7 +21,9 @@ Each row (:class:`Kind`) says, for one kind of relative control
 - ``colour``: its colour in every plot;
 - ``shape``: for a kind with shape parameters (sphere, circle, ...), its
   :class:`Shape` (the parameters, their units and the rules that handle
-  them); None for every other kind.
+  them); None for every other kind;
+- ``values``: how many numbers its value has (a rectangle's sides [a, b]: 2;
+  a control point's coordinates are its own rule).
 
 A new kind is one row here; the completeness test (tests/model/test_kinds.py)
 fails when a row misses a field or names a condition the catalogue lacks.
@@ -102,6 +104,7 @@ class Kind:
     priority: int
     colour: str
     shape: Shape = None
+    values: int = 1
 
     @property
     def partial(self):
@@ -151,7 +154,7 @@ _ROWS = (
                 ("r_c", "length")), "axis point", 3, ("cylinder",), ("cylinder_axis",), "cylinder_radius", "r_c",
                "cylinder_similarity", "conditions", "conditions")),
     Kind("rectangle", 4, 4, "length", "optional", False, (), False, (("rectangle", 4),),
-         ("rectangle", "rectangle_sides"), (), 14, "goldenrod"),
+         ("rectangle", "rectangle_sides"), (), 14, "goldenrod", values=2),
     Kind("square", 4, 4, "length", "optional", False, (), False, (("square", 4),),
          ("square", "square_side"), (), 15, "darkgoldenrod"),
     Kind("control_point", 1, 1, "coordinates", "required", True, (), False, (),

@@ -3,7 +3,7 @@ every error is collected with the item it belongs to."""
 import math
 
 from ..model.control import EXACT_POINTS, MIN_POINTS, ControlError, ControlItem
-from ..model.kinds import KINDS
+from ..model.kinds import KIND_TABLE, KINDS
 from .checks import (check_number, id_problem, _label, object_list, quote, short, sigma_field, text_field,
                      type_name, unknown_fields)
 from .format import ANGLE_VALUED, AXES, CAMERA_KINDS, CONTROL_FIELDS, LENGTH_VALUED, NO_VALUE, VALUE_REQUIRED
@@ -95,8 +95,8 @@ def _control_point_ids(errors, where, raw, kind, object_ids, camera_ids):
     return ids if ok else None
 
 
-def _control_value(errors, where, raw, kind, units):
-    """(value, sigma) in SI / radians, None where absent, BAD after an error."""
+def _control_value(errors, where, raw, kind, units, single=False):
+    """(value, sigma) in SI / radians, None where absent, BAD after an error (``single``: one number of a list)."""
     if kind == "control_point":
         return _control_point_value(errors, where, raw.get("value"), raw.get("sigma"), units)
     factor = units.to_m if kind in LENGTH_VALUED else units.to_rad
@@ -113,6 +113,16 @@ def _control_value(errors, where, raw, kind, units):
     if kind in NO_VALUE:
         errors.add(where, f"a {kind} takes no 'value' (it is a constraint without an observed quantity)")
         return BAD, BAD
+    if KIND_TABLE[kind].values > 1 and not single:              # a rectangle's sides [a, b]: each a length
+        if not isinstance(value, list) or len(value) != KIND_TABLE[kind].values:
+            errors.add(where, f"field 'value' of a {kind} must be a list of {KIND_TABLE[kind].values} numbers, "
+                       f"got {short(value, 60)}")
+            return BAD, BAD
+        pairs = [_control_value(errors, where, {"value": v, "sigma": raw.get("sigma") if k == 0 else None}, kind,
+                                units, single=True) for k, v in enumerate(value)]
+        if any(v is BAD for v, _ in pairs):
+            return BAD, BAD
+        return [v for v, _ in pairs], pairs[0][1]
     v = check_number(errors, where, "field 'value'", value, positive=kind in LENGTH_VALUED)
     s = None
     if raw.get("sigma") is not None:

@@ -301,9 +301,6 @@ class Bundle:
             patterns()                        # the rectangle's, the square's conditions on its corners
             if item.value is not None:        # its known sides: the kind's one condition beyond its patterns
                 name = valued_condition(kind)
-                block, _, size = next(b for b in conditions.spec(name)["blocks"] if b[1] == "observation")
-                if np.size(item.value) != size:
-                    raise BundleError(f"{item.label}: needs {size} value(s) ({block}), got {item.value}")
                 add(name, ids[:len(conditions.point_blocks(name))], item.value, item.sigma)
         elif KIND_TABLE[kind].shape is not None:        # its conditions, internal conditions and known radius
             row = KIND_TABLE[kind].shape

@@ -10,7 +10,11 @@ import numpy as np
 import pytest
 
 from photolib.model.control import ControlError, ControlItem
-from photolib.model.kinds import KIND_TABLE
+from photolib import conditions
+from photolib.model.kinds import KIND_TABLE, valued_condition
+from photolib.project import validate
+from photolib.project.checks import Errors, ProjectError
+from photolib.project.control_fields import control_items
 from photolib.sequential.absolute_orientation import absolute_orientation
 from photolib.simulation.mission import simulate_mission
 from photolib.simultaneous.bundle import Bundle
@@ -90,6 +94,8 @@ def test_the_rectangle_and_the_square_are_rows_of_the_table():
         row = KIND_TABLE[name]
         assert row.exact_points == 4 and row.shape is None and row.value == "optional"
         assert row.sequential == () and not row.constraint   # sides observed, or exact without a sigma
+        observed = [size for _, role, size in conditions.spec(valued_condition(name))["blocks"] if role == "observation"]
+        assert observed == [row.values] == [2 if name == "rectangle" else 1]
 
 
 def test_noise_free_photos_hold_the_rectangle_and_the_square_exactly(scene):
@@ -153,7 +159,31 @@ def test_collinear_corners_are_refused_by_name(scene):
         b.adjust()
 
 
-def test_a_wrong_number_of_sides_is_refused_by_name(scene):
-    item = ControlItem("rectangle", PANEL, value=[1.2, 0.8, 0.5], name="panel")
-    with pytest.raises(BundleError, match=r"'panel' \(rectangle\): needs 2 value\(s\) \(sides\)"):
-        _bundle(scene, [item]).adjust()
+def test_a_wrong_number_of_sides_is_refused_by_name():
+    with pytest.raises(ControlError, match=r"'panel' \(rectangle\): needs 2 numbers as its value, got \[1.2, 0.8, 0.5\]"):
+        ControlItem("rectangle", PANEL, value=[1.2, 0.8, 0.5], name="panel")
+    with pytest.raises(ControlError, match=r"'hatch' \(square\): needs one number as its value, got \[0.5, 0.5\]"):
+        ControlItem("square", SQUARE, value=[0.5, 0.5], name="hatch")
+    with pytest.raises(ControlError, match=r"'panel' \(rectangle\): needs one standard deviation or one per value"):
+        ControlItem("rectangle", PANEL, value=[1.2, 0.8], sigma=[0.001, 0.002, 0.003], name="panel")
+
+
+def _project_control(raw, length="mm"):
+    errors = Errors("test")
+    units = validate._units(errors, {"units": {"length": length, "photo_length": "mm", "angle": "deg"}})
+    items, _ = control_items(errors, {"control": [raw]}, units, set(PANEL), set())
+    return items, errors
+
+
+def test_a_project_file_gives_the_sides_as_a_list_in_its_length_unit():
+    items, errors = _project_control({"type": "rectangle", "points": list(PANEL), "value": [1200, 800],
+                                      "sigma": 2, "name": "panel"})
+    assert errors.count == 0
+    np.testing.assert_allclose(items[0].value, SIDES)
+    assert abs(items[0].sigma - 0.002) < 1e-15
+    _, errors = _project_control({"type": "rectangle", "points": list(PANEL), "value": 1200, "name": "panel"})
+    with pytest.raises(ProjectError, match="panel.*field 'value' of a rectangle must be a list of 2 numbers"):
+        errors.raise_if_any()
+    _, errors = _project_control({"type": "rectangle", "points": list(PANEL), "value": [1200, -800], "name": "panel"})
+    with pytest.raises(ProjectError, match="panel"):
+        errors.raise_if_any()
