@@ -91,7 +91,14 @@ def _unknown_scales(params, scale):
     for s, units in enumerate(params.shape_units):
         shapes[s, :len(units)] = shape_scales(units, params.shapes[s], scale)
     photos = np.broadcast_to(np.r_[1.0, 1.0, 1.0, scale, scale, scale], params.photos.shape)
-    return photos, np.full(params.points.shape, scale), shapes
+    return photos, np.full(params.points.shape, scale), shapes, camera_scales(params.cameras)
+
+
+def camera_scales(cameras):
+    """Size of a unit correction of each Brown camera parameter, unit-free by its principal distance f:
+    f, x0, y0 as f; k_n as f^-2n (k_n r^2n with r ~ f); p1, p2 as 1/f (photolib.symbolic.cameras)."""
+    f = np.abs(np.asarray(cameras, dtype=float).reshape(-1, 8)[:, :1])
+    return np.hstack([f, f, f, f ** -2.0, f ** -4.0, f ** -6.0, 1.0 / f, 1.0 / f])
 
 
 def _correction_size(dx, scales):

@@ -6,15 +6,23 @@ their local constraints; every other point is a group of its own.  The
 photos observing a group are its *slots*.  Groups of equal size and equal
 number of slots are stored contiguously, so that photolib.adjust.reduction
 eliminates them together with batched linear algebra.
+
+Cameras under self-calibration are global blocks next to the photos: camera
+c takes the two slots P + 2c, P + 2c + 1 of six columns after the P photos
+(its eight parameters, then four padding columns that carry a unit diagonal,
+:meth:`Layout.padding`), so the reduction treats them as it treats photos:
+a group observed through camera c has both of its slots.
 """
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import conditions
-from .terms import Unknown
+from .terms import GLOBAL_KINDS, SIZES, Unknown
 
-__all__ = ["Layout"]
+__all__ = ["Layout", "CAMERA_SLOTS"]
+
+CAMERA_SLOTS = -(-SIZES["camera"] // 6)      # slots of six columns that hold a camera's parameters
 
 
 class _UnionFind:
@@ -72,6 +80,9 @@ class Layout:
 
     def __init__(self, parameters, terms):
         self.n_photos = len(parameters.photos)
+        self.n_cameras = len(parameters.cameras)
+        #: global slots of six columns: the photos, then CAMERA_SLOTS per camera
+        self.n_slots = self.n_photos + CAMERA_SLOTS * self.n_cameras
         n_points, n_shapes = len(parameters.points), len(parameters.shapes)
         self.n_points, self.n_shapes = n_points, n_shapes
         self.shape_sizes, self.shape_width = parameters.shape_sizes, parameters.shapes.shape[1]
@@ -97,7 +108,7 @@ class Layout:
                 continue
             touches_photo = np.zeros(term.n, dtype=bool)
             for u in term.unknowns:
-                touches_photo |= u.kind == "photo"
+                touches_photo |= u.kind in GLOBAL_KINDS
             for mask in (~touches_photo, touches_photo):
                 if mask.all():
                     out.append(term)
@@ -111,7 +122,7 @@ class Layout:
     def _group_points(self, n_points, n_shapes):
         uf = _UnionFind(n_points + n_shapes)
         for term in self.terms:
-            nodes = [self._node(u) for u in term.unknowns if u.kind != "photo"]
+            nodes = [self._node(u) for u in term.unknowns if u.kind not in GLOBAL_KINDS]
             if len(nodes) > 1:
                 uf.union_rows(np.column_stack(nodes))
         _, group = np.unique(uf.roots(), return_inverse=True)
@@ -139,7 +150,7 @@ class Layout:
                 self.term_rows.append(None)
                 continue
             rows = self.rows_of(term)
-            if any(u.kind == "photo" for u in term.unknowns):
+            if any(u.kind in GLOBAL_KINDS for u in term.unknowns):
                 base = self.n_global + rows * np.arange(term.n)
                 self.n_global += rows * term.n
                 self.term_rows.append(("k", base, None))
@@ -165,15 +176,16 @@ class Layout:
     def _assign_slots(self):
         """Photos coupled to each group by an observed term: the group's photo slots."""
         keys = []
-        P1 = self.n_photos + 1
+        P1 = self.n_slots + 1
         for term in self.terms:
-            photos = [u for u in term.unknowns if u.kind == "photo"]
-            others = [u for u in term.unknowns if u.kind != "photo"]
+            photos = [u for u in term.unknowns if u.kind in GLOBAL_KINDS]
+            others = [u for u in term.unknowns if u.kind not in GLOBAL_KINDS]
             if term.exact or not photos or not others:
                 continue
             g = self.node_group[self._node(others[0])]
             for u in photos:
-                keys.append(g * P1 + u.index)
+                for slot in self.global_slots(u):
+                    keys.append(g * P1 + slot)
         keys = np.unique(np.concatenate(keys)) if keys else np.zeros(0, dtype=int)
         self.slot_keys = keys
         group_of_key = keys // P1
@@ -183,7 +195,7 @@ class Layout:
 
     def slot(self, group, photo):
         """Slot of ``photo`` among the photos of ``group`` (arrays)."""
-        key = group * (self.n_photos + 1) + photo
+        key = group * (self.n_slots + 1) + photo
         pos = np.searchsorted(self.slot_keys, key)
         return pos - self.slot_start[group]          # the slots were made from the same terms
 
@@ -205,11 +217,11 @@ class Layout:
         self.k_off[order] = np.concatenate([[0], np.cumsum(d * 6 * w)[:-1]])
         self.b_off[order] = np.concatenate([[0], np.cumsum(d)[:-1]])
         self.m_size, self.k_size, self.b_size = int(np.sum(d * d)), int(np.sum(d * 6 * w)), int(np.sum(d))
-        # photos of the slots, padded with the dummy photo n_photos
-        self.slot_photo = np.full((self.n_groups, int(width.max()) if self.n_groups else 1), self.n_photos)
-        g_of_key = self.slot_keys // (self.n_photos + 1)
+        # photos (global slots) of the slots, padded with the dummy slot n_slots
+        self.slot_photo = np.full((self.n_groups, int(width.max()) if self.n_groups else 1), self.n_slots)
+        g_of_key = self.slot_keys // (self.n_slots + 1)
         self.slot_photo[g_of_key, np.arange(len(self.slot_keys)) - self.slot_start[g_of_key]] = \
-            self.slot_keys % (self.n_photos + 1)
+            self.slot_keys % (self.n_slots + 1)
         self.classes = []                         # (d, w, groups in storage order)
         if self.n_groups:
             change = np.flatnonzero((np.diff(d) != 0) | (np.diff(w) != 0)) + 1
@@ -220,13 +232,25 @@ class Layout:
 
     @property
     def n_reduced_photos(self):
-        return 6 * (self.n_photos + 1)           # with the dummy photo used for padding
+        return 6 * (self.n_slots + 1)            # with the dummy slot used for padding
+
+    def global_slots(self, unknown):
+        """The global slots of a photo or camera Unknown: arrays, one per slot it spans."""
+        if unknown.kind == "photo":
+            return [unknown.index]
+        first = self.n_photos + CAMERA_SLOTS * unknown.index
+        return [first + s for s in range(CAMERA_SLOTS)]
+
+    def padding(self):
+        """Reduced addresses of the unused columns of the cameras' last slots (a unit diagonal)."""
+        first = 6 * self.n_photos + 6 * CAMERA_SLOTS * np.arange(self.n_cameras)
+        return (first[:, None] + np.arange(SIZES["camera"], 6 * CAMERA_SLOTS)[None, :]).reshape(-1)
 
     def ref(self, unknown):
         """The Ref of an Unknown block."""
-        if unknown.kind == "photo":
-            return Ref("y", 6 * unknown.index + unknown.columns[0], unknown.size,
-                        photo=unknown.index, column=unknown.columns[0])
+        if unknown.kind in GLOBAL_KINDS:
+            slot = self.global_slots(unknown)[0]
+            return Ref("y", 6 * slot + unknown.columns[0], unknown.size, photo=slot, column=unknown.columns[0])
         node = self._node(unknown)
         return Ref("g", self.node_local[node] + unknown.columns[0], unknown.size, group=self.node_group[node])
 
@@ -258,4 +282,4 @@ class Layout:
             return group_base[ref.group] + ref.base
         if ref.kind == "y":
             return total_groups + ref.base
-        return total_groups + 6 * self.n_photos + ref.base
+        return total_groups + 6 * self.n_slots + ref.base

@@ -113,7 +113,7 @@ class _DenseSink:
 
     def __init__(self, layout, n_global):
         self.L, self.nk = layout, n_global
-        self.n = int(layout.group_dim.sum()) + 6 * layout.n_photos + n_global
+        self.n = int(layout.group_dim.sum()) + 6 * layout.n_slots + n_global
         self.matrix = np.zeros((self.n, self.n))
         self.rhs = np.zeros(self.n)
 
@@ -155,6 +155,10 @@ def _assemble(lin, sink, global_rows):
             sink.add_rhs(rows, -lt.F)
             for ra, Ja in zip(refs, lt.J):
                 _add_constraint(sink, rows, ra, Ja)
+    padding = L.padding()                  # unused columns of the camera slots: dx = 0 there
+    if len(padding):
+        sink.add(Ref("y", padding, 1, photo=padding // 6, column=0), Ref("y", padding, 1, photo=padding // 6,
+                 column=0), np.ones((len(padding), 1, 1)))
     if global_rows is not None:
         n_static = L.n_global
         offset = n_static
@@ -273,7 +277,7 @@ class ReducedSolution:
                     k_norm2 += np.einsum("ndk,nd->k", Kk ** 2, np.where(observed, e.scale, 0.0) ** 2)
                     bk -= np.einsum("ndk,nd->k", Kk, e.t)
                 self.eliminations.append(e)
-        keep = np.r_[0:6 * L.n_photos, self.ny:n]          # drop the dummy photo
+        keep = np.r_[0:6 * L.n_slots, self.ny:n]           # drop the dummy slot
         self.keep = keep
         self.global_rows = global_rows or []
         if self.iterative:
@@ -306,6 +310,10 @@ class ReducedSolution:
     def _choose_iterative(self, iterative, B):
         """Conjugate gradients above ITERATIVE_PHOTOS photos (or when asked), when no global row is on a group."""
         on_groups = bool(np.any(B["Kk"]))
+        if self.L.n_cameras:
+            if iterative:
+                raise ValueError("the iterative reduced solve does not take cameras under self-calibration")
+            return False
         if iterative and on_groups:
             raise ValueError("the iterative reduced solve needs global constraint rows on photos only; this network "
                              "has global rows on points or shapes (inner constraints?): use the dense reduced solve")
@@ -386,10 +394,10 @@ class ReducedSolution:
         return self.z[self.L.b_off[ref.group][:, None] + ref.base[:, None] + np.arange(ref.size)]
 
     def corrections(self):
-        """(d photos (P, 6), d points (M, 3), d shapes (S, W))."""
+        """(d photos (P, 6), d points (M, 3), d shapes (S, W), d cameras (C, 8))."""
         L = self.L
         points = self.correction(Unknown("point", np.arange(L.n_points))) if L.n_points else np.zeros((0, 3))
-        return self.dy, points, L.shape_corrections(self.correction)
+        return self.dy, points, L.shape_corrections(self.correction), _camera_corrections(self)
 
     @property
     def Sinv(self):
@@ -443,7 +451,7 @@ class ReducedSolution:
             return self._Qzz[L.m_off[r.group][:, None, None] + (r.base[:, None, None] + i) * d
                              + c.base[:, None, None] + j]
         if c.kind == "y":
-            key = r.group * (L.n_photos + 1) + c.photo
+            key = r.group * (L.n_slots + 1) + c.photo
             pos = np.searchsorted(L.slot_keys, key)
             coupled = (pos < len(L.slot_keys)) & (L.slot_keys[np.minimum(pos, len(L.slot_keys) - 1)] == key)
             if coupled.all():
@@ -506,7 +514,7 @@ class DenseSolution:
         out = []
         for kind, n in (("photo", L.n_photos), ("point", L.n_points)):
             out.append(self.correction(Unknown(kind, np.arange(n))) if n else np.zeros((0, SIZES[kind])))
-        return tuple(out) + (L.shape_corrections(self.correction),)
+        return tuple(out) + (L.shape_corrections(self.correction), _camera_corrections(self))
 
     def cofactor(self, r, c):
         if self._inverse is None:
@@ -514,6 +522,12 @@ class DenseSolution:
         ra = self.L.full_address(r)[:, None, None] + np.arange(r.size)[None, :, None]
         ca = self.L.full_address(c)[:, None, None] + np.arange(c.size)[None, None, :]
         return self._inverse[ra, ca]
+
+
+def _camera_corrections(solution):
+    """The corrections (C, 8) of the cameras under self-calibration."""
+    n = solution.L.n_cameras
+    return solution.correction(Unknown("camera", np.arange(n))) if n else np.zeros((0, SIZES["camera"]))
 
 
 def solve_reduced(lin, global_rows=None):

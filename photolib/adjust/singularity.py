@@ -123,7 +123,7 @@ def global_conflict(solution, direction):
             owner += [(t, n) for n in range(len(rows[1])) for _ in range(lin.terms[t].F.shape[1])]
     labels = [None] * len(owner) + [gr.label for gr in solution.global_rows for _ in range(gr.n_rows)]
     owner += [None] * (len(labels) - len(owner))
-    weights = [np.abs(direction[6 * L.n_photos:])]
+    weights = [np.abs(direction[6 * L.n_slots:])]
     local = []                                   # (group, row in the group's constraint rows)
     for e in solution.eliminations:
         z = -(_mv(e.X, y[e.addr]) + (e.V @ k if solution.nk else 0.0)) / e.scale

@@ -19,10 +19,13 @@ from ..model.rotation import apply_rotation_increment, opk_from_matrix, rotation
 from .errors import (AdjustmentError, ConstraintConflictError, ConvergenceError, DivergenceError, InputError,
                      SingularSystemError)
 
-__all__ = ["SIZES", "SHAPE_UNITS", "Unknown", "Observed", "Fixed", "Term", "Parameters", "GlobalRows", "Linearization",
+__all__ = ["SIZES", "GLOBAL_KINDS", "SHAPE_UNITS", "Unknown", "Observed", "Fixed", "Term", "Parameters", "GlobalRows", "Linearization",
     "matvec", "evaluate_term", "linearize", "residual_update", "weighted_square_sum", "zero_residuals"]
 
-SIZES = {"photo": 6, "point": 3, "shape": 4}     # shape: the least width of Parameters.shapes
+SIZES = {"photo": 6, "point": 3, "shape": 4,     # shape: the least width of Parameters.shapes
+         "camera": 8}                             # f, x0, y0, k1, k2, k3, p1, p2 (Brown, photo units)
+#: the kinds of unknowns kept in the reduced normal equations (photolib.adjust.reduction)
+GLOBAL_KINDS = ("photo", "camera")
 #: units of shape parameters (photolib.adjust.iterate scales their corrections by them)
 SHAPE_UNITS = ("length", "length^2", "1")
 
@@ -33,7 +36,7 @@ SHAPE_UNITS = ("length", "length^2", "1")
 
 @dataclass
 class Unknown:
-    """A parameter block of a term: rows ``index`` of the photos, points or shapes.
+    """A parameter block of a term: rows ``index`` of the photos, points, shapes or cameras.
 
     ``columns`` (start, stop) selects part of a photo's exterior orientation:
     (0, 6) all of (omega, phi, kappa, Xc, Yc, Zc), (3, 6) the camera station;
@@ -200,6 +203,10 @@ class Parameters:
     at least 4, :meth:`stack_shapes`); ``shape_units[s]`` gives the unit of
     each (SHAPE_UNITS), which scales its corrections.  ``shape_kinds`` names
     what each shape is for the caller; the kernel does not read it.
+
+    ``cameras`` (C, 8): the Brown parameters (f, x0, y0, k1, k2, k3, p1, p2)
+    of the cameras under self-calibration, shared by their photos; their
+    known parameters are held by exact ``observed_camera`` terms.
     """
     photos: np.ndarray            # (P, 6) omega, phi, kappa, Xc, Yc, Zc
     points: np.ndarray            # (M, 3)
@@ -210,6 +217,8 @@ class Parameters:
     shape_kinds: list = field(default_factory=list)   # the control kind of each shape (photolib.model.kinds)
     rotations: np.ndarray = None  # (P, 3, 3) attitudes R; None: from the angles of ``photos``
     shape_units: list = None      # per shape, the unit of each parameter; None: W lengths
+    cameras: np.ndarray = None    # (C, 8) Brown parameters of the calibrated cameras; None: none
+    camera_ids: list = field(default_factory=list)
 
     def __post_init__(self):
         self.photos = np.asarray(self.photos, dtype=float).reshape(-1, 6)
@@ -219,6 +228,8 @@ class Parameters:
         if len(self.rotations) != len(self.photos):
             raise ValueError(f"Parameters: {len(self.rotations)} attitudes for {len(self.photos)} photos")
         self.points = np.asarray(self.points, dtype=float).reshape(-1, 3)
+        self.cameras = np.asarray(np.zeros((0, 8)) if self.cameras is None else self.cameras,
+                                  dtype=float).reshape(-1, 8).copy()
         shapes = np.asarray(self.shapes, dtype=float)
         self.shapes = shapes.reshape(-1, shapes.shape[1] if shapes.ndim == 2 else SIZES["shape"])
         self._check_shape_units()
@@ -267,7 +278,7 @@ class Parameters:
         return Unknown("shape", index, (0, sizes.pop() if sizes else SIZES["shape"]))
 
     def array(self, kind):
-        return {"photo": self.photos, "point": self.points, "shape": self.shapes}[kind]
+        return {"photo": self.photos, "point": self.points, "shape": self.shapes, "camera": self.cameras}[kind]
 
     def values(self, unknown):
         c0, c1 = unknown.columns
@@ -276,9 +287,10 @@ class Parameters:
     def copy(self):
         return Parameters(self.photos.copy(), self.points.copy(), self.shapes.copy(),
                           list(self.photo_ids), list(self.point_ids), list(self.shape_ids),
-                          list(self.shape_kinds), self.rotations.copy(), list(self.shape_units))
+                          list(self.shape_kinds), self.rotations.copy(), list(self.shape_units),
+                          self.cameras.copy(), list(self.camera_ids))
 
-    def apply_corrections(self, photos, points, shapes):
+    def apply_corrections(self, photos, points, shapes, cameras=None):
         """Add the corrections; a photo's attitude by R <- R(dtheta) R0, dtheta = photos[:, :3]."""
         photos = np.asarray(photos, dtype=float).reshape(self.photos.shape)
         self.rotations = apply_rotation_increment(self.rotations, photos[:, :3])
@@ -286,13 +298,15 @@ class Parameters:
         self.photos[:, :3] = [opk_from_matrix(R) for R in self.rotations] if len(self.photos) else 0.0
         self.points += points
         self.shapes += shapes
+        if cameras is not None:
+            self.cameras += cameras
 
     def name(self, kind, index):
         return getattr(self, f"{kind}_ids")[int(index)]
 
     @property
     def n_unknowns(self):
-        return self.photos.size + self.points.size + int(self.shape_sizes.sum())
+        return self.photos.size + self.points.size + int(self.shape_sizes.sum()) + self.cameras.size
 
 
 # ----------------------------------------------------------------------------
@@ -364,7 +378,7 @@ def evaluate_term(term, parameters, residual=None):
                 offset += len(columns)
                 observed.append((block, columns))
             args.append(values if size > 1 else values[:, 0])
-        else:
+        elif not (attitude is not None and block == "attitude"):   # the attitude R0 is the current one
             args.append(arg.values)
     if attitude is not None:
         args.append(parameters.rotations[attitude.index].reshape(-1, 9))
@@ -387,6 +401,8 @@ def _attitude_form(term):
     (conditions.ATTITUDE_HOLD_FORMS: regular also at gimbal lock).
     """
     photo = [u for u in term.unknowns if u.kind == "photo" and u.columns[0] < 3]
+    if photo and ("attitude", "constant", 9) in conditions.spec(term.name)["blocks"]:
+        return term.name, photo[0]                       # an increment form itself (brown_collinearity)
     if not photo or term.name not in conditions.INCREMENT_FORMS:
         if photo:
             raise ValueError(f"term {term.name}: no increment form for a photo's attitude")

@@ -23,6 +23,21 @@ SPECS = {'brown_collinearity': {'eq': '26',
                         'generated': 'photolib.generated.cameras.brown_collinearity',
                         'note': '',
                         'printed': ''},
+ 'observed_camera': {'eq': '26',
+                     'name': 'observed_camera',
+                     'kind': 'observed',
+                     'title': 'observed (a priori) or held interior orientation and distortion of '
+                              'a Brown camera',
+                     'rows': 8,
+                     'rank_per_instance': 8,
+                     'blocks': [('camera', 'camera', 8), ('camera_observed', 'observation', 8)],
+                     'shared': 0,
+                     'repeat': False,
+                     'min_points': 0,
+                     'count': '1 per observed parameter',
+                     'generated': 'photolib.generated.cameras.observed_camera',
+                     'note': '',
+                     'printed': ''},
  'opencv_collinearity': {'eq': '26',
                          'name': 'opencv_collinearity',
                          'kind': 'observed',
@@ -584,6 +599,82 @@ def brown_collinearity(exterior_orientation, object_point, photo_coordinates, ca
     J['camera'][..., 1, 5] = t152*t24
     J['camera'][..., 1, 6] = t153
     J['camera'][..., 1, 7] = -t57
+    return F, J
+
+
+def observed_camera(camera, camera_observed):
+    """Eq. (26): observed (a priori) or held interior orientation and distortion of a Brown
+    camera.
+
+    F = (f, x0, y0, k1, k2, k3, p1, p2) - observed values: a camera parameter of self-
+    calibration with an a priori sigma, or, exact, a known parameter held at its value.
+
+    Blocks: camera (camera) = (f, x_0, y_0, k_1, k_2, k_3, p_1, p_2); camera_observed
+    (observation) = (f_o, x_0o, y_0o, k_1o, k_2o, k_3o, p_1o, p_2o).
+    Independent conditions: 1 per observed parameter.
+
+    Symbolic misclosure F (one instance):
+
+        F[0] = f - f_o
+        F[1] = x_0 - x_0o
+        F[2] = y_0 - y_0o
+        F[3] = k_1 - k_1o
+        F[4] = k_2 - k_2o
+        F[5] = k_3 - k_3o
+        F[6] = p_1 - p_1o
+        F[7] = p_2 - p_2o
+
+    Arrays: a block of size k has shape (..., k), a one-symbol block shape (...,);
+    leading axes index instances and broadcast.
+    Returns (F, J): F of shape (..., rows), J[block] of shape (..., rows, size).
+    """
+    camera = np.asarray(camera, dtype=float)
+    camera_observed = np.asarray(camera_observed, dtype=float)
+    f = camera[..., 0]
+    x_0 = camera[..., 1]
+    y_0 = camera[..., 2]
+    k_1 = camera[..., 3]
+    k_2 = camera[..., 4]
+    k_3 = camera[..., 5]
+    p_1 = camera[..., 6]
+    p_2 = camera[..., 7]
+    f_o = camera_observed[..., 0]
+    x_0o = camera_observed[..., 1]
+    y_0o = camera_observed[..., 2]
+    k_1o = camera_observed[..., 3]
+    k_2o = camera_observed[..., 4]
+    k_3o = camera_observed[..., 5]
+    p_1o = camera_observed[..., 6]
+    p_2o = camera_observed[..., 7]
+    shape = np.broadcast_shapes(camera.shape[:-1], camera_observed.shape[:-1])
+    F = np.empty(shape + (8,))
+    F[..., 0] = f - f_o
+    F[..., 1] = x_0 - x_0o
+    F[..., 2] = y_0 - y_0o
+    F[..., 3] = k_1 - k_1o
+    F[..., 4] = k_2 - k_2o
+    F[..., 5] = k_3 - k_3o
+    F[..., 6] = p_1 - p_1o
+    F[..., 7] = p_2 - p_2o
+    J = {}
+    J['camera'] = np.zeros(shape + (8, 8))
+    J['camera'][..., 0, 0] = 1
+    J['camera'][..., 1, 1] = 1
+    J['camera'][..., 2, 2] = 1
+    J['camera'][..., 3, 3] = 1
+    J['camera'][..., 4, 4] = 1
+    J['camera'][..., 5, 5] = 1
+    J['camera'][..., 6, 6] = 1
+    J['camera'][..., 7, 7] = 1
+    J['camera_observed'] = np.zeros(shape + (8, 8))
+    J['camera_observed'][..., 0, 0] = -1
+    J['camera_observed'][..., 1, 1] = -1
+    J['camera_observed'][..., 2, 2] = -1
+    J['camera_observed'][..., 3, 3] = -1
+    J['camera_observed'][..., 4, 4] = -1
+    J['camera_observed'][..., 5, 5] = -1
+    J['camera_observed'][..., 6, 6] = -1
+    J['camera_observed'][..., 7, 7] = -1
     return F, J
 
 

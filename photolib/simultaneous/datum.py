@@ -483,7 +483,7 @@ def describe_singular(solution):
     w, V = np.linalg.eigh(solution.S * scale[:, None] * scale[None, :])
     unit_free = V[:, np.argmin(np.abs(w))]
     n_y = 6 * L.n_photos
-    if np.sum(unit_free[n_y:] ** 2) > 0.5:
+    if np.sum(unit_free[6 * L.n_slots:] ** 2) > 0.5:          # the multipliers, after photos and cameras
         return solution.global_conflict(unit_free)
     weakest = unit_free * scale
     photo_part = weakest[:n_y].reshape(-1, 6)

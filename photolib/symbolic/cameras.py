@@ -42,6 +42,8 @@ u, v = sp.symbols("u v", real=True)
 brown = Block("camera", "camera", (f, x0, y0, k1, k2, k3, p1, p2))
 opencv = Block("camera", "camera", (fx, fy, cx, cy, k1, k2, p1, p2, k3))
 pixels = Block("pixel_coordinates", "observation", (u, v))
+brown_observed = Block("camera_observed", "observation",
+                       sp.symbols("f_o x_0o y_0o k_1o k_2o k_3o p_1o p_2o", real=True))
 
 # BAL: a camera is the angle-axis vector a, the translation t, f, k1, k2 (BAL's order).
 a1, a2, a3 = sp.symbols("a_1 a_2 a_3", real=True)
@@ -108,6 +110,12 @@ CONDITIONS = [
                [exterior_increment, obj, photo, brown, attitude], _brown(),
                "Eq. (26) with x = x0 + xb (1 + k1 r^2 + k2 r^4 + k3 r^6) + p1 (r^2 + 2 xb^2) + 2 p2 xb yb "
                "(and y alike), xb = -f U/W, yb = -f V/W the ideal photo coordinates, r^2 = xb^2 + yb^2."),
+    Condition(eq="26", name="observed_camera", family="cameras", kind="observed",
+              title="observed (a priori) or held interior orientation and distortion of a Brown camera",
+              blocks=[brown, brown_observed], expression=sp.Matrix(brown.symbols) - sp.Matrix(brown_observed.symbols),
+              count="1 per observed parameter", independent=lambda n: 8, min_points=0,
+              doc="F = (f, x0, y0, k1, k2, k3, p1, p2) - observed values: a camera parameter of "
+                  "self-calibration with an a priori sigma, or, exact, a known parameter held at its value."),
     _condition("opencv_collinearity", "collinearity with OpenCV's distortion on normalized coordinates (pixels)",
                [exterior_increment, obj, pixels, opencv, attitude], _opencv(),
                "Eq. (26) in OpenCV's camera frame (U, -V, -W): xn = -U/W, yn = V/W, u = cx + fx (xn c + "
