@@ -54,7 +54,7 @@ from .. import conditions
 from ..adjust import iterate, layout as adjust_layout, terms as adjust_terms
 from ..model.control import ControlError, ControlItem
 from ..model.kinds import KIND_TABLE
-from . import datum as datum_module
+from . import calibration, datum as datum_module
 from .approach import angle_band, approach_start, needs_approach
 from .bundle_result import BundleResult
 from .bundle_terms import (PHOTO_COORDINATES, BundleError, Label, Record, batch,
@@ -86,19 +86,41 @@ class Bundle:
         self.points = {}                # id -> {"approximate": (3,) or None, "sigma": ...}
         self._obs = []                  # chunks (photo ids, point ids, xy (n, 2), sigma (n, 2))
         self.control = []
+        self.cameras = {}               # id -> photolib.simultaneous.calibration.Camera (self-calibration)
 
     # -- input ----------------------------------------------------------------
 
-    def add_photo(self, photo_id, focal_length, principal_point=(0.0, 0.0), exterior=None, exterior_sigma=None):
-        """A photo with known interior orientation; ``exterior`` an approximation (weighted if a sigma is given)."""
+    def add_camera(self, camera_id, principal_distance, principal_point=(0.0, 0.0), distortion=None, free=(),
+                   sigma=None):
+        """A camera shared by photos (``add_photo(..., camera=id)``): Brown parameters in photo units, each known,
+        ``free`` (names of photolib.simultaneous.calibration.PARAMETERS) or observed with an a priori ``sigma``
+        {name: sigma}; the estimated ones are unknowns of the bundle (self-calibration)."""
+        if camera_id in self.cameras:
+            raise BundleError(f"camera {camera_id!r} added twice")
+        self.cameras[camera_id] = calibration.make_camera(camera_id, principal_distance, principal_point,
+                                                          distortion, free, sigma)
+
+    def add_photo(self, photo_id, focal_length=None, principal_point=(0.0, 0.0), exterior=None, exterior_sigma=None,
+                  camera=None):
+        """A photo with known interior orientation, or taken with ``camera`` (:meth:`add_camera`);
+        ``exterior`` an approximation (weighted if a sigma is given)."""
         if photo_id in self.photos:
             raise BundleError(f"photo {photo_id!r} added twice")
+        if camera is not None:
+            if camera not in self.cameras:
+                raise BundleError(f"photo {photo_id!r}: unknown camera {camera!r} (known: "
+                                  f"{', '.join(map(repr, self.cameras)) or 'none: add_camera first'})")
+            if focal_length is not None:
+                raise BundleError(f"photo {photo_id!r}: give either a camera or a focal length, not both")
+            focal_length, principal_point = self.cameras[camera].values[0], self.cameras[camera].values[1:3]
+        elif focal_length is None:
+            raise BundleError(f"photo {photo_id!r}: needs a focal length or a camera")
         interior = np.array([focal_length, *principal_point], dtype=float)
         if interior.shape != (3,) or not np.isfinite(interior).all() or interior[0] <= 0:
             raise BundleError(f"photo {photo_id!r}: focal length must be positive and the principal point "
                               f"two finite numbers, got {focal_length}, {principal_point}")
         self.photos[photo_id] = {"interior": interior, "exterior": vector(exterior, 6, f"photo {photo_id!r}"),
-                                 "sigma": _sigma(exterior_sigma, 6, f"photo {photo_id!r}")}
+                                 "sigma": _sigma(exterior_sigma, 6, f"photo {photo_id!r}"), "camera": camera}
 
     def add_point(self, point_id, approximate=None, sigma=None):
         """An object point; ``approximate`` coordinates (weighted approximate values if ``sigma``)."""
@@ -224,18 +246,35 @@ class Bundle:
                                        p["sigma"], None, f"approximate {pid}", "approximate photo"))
         records += self._hold_records(holds, resolve, photo_index)
         self._check_constrained_points(records, j)
+        photo_camera = {pid: p.get("camera") for pid, p in self.photos.items() if p.get("camera") is not None}
+        calibration.check_cameras(self.cameras, photo_camera, obs_photo, obs_point)
+        camera_ids = list(self.cameras)
         params = adjust_terms.Parameters(
             np.array([p["exterior"] for p in self.photos.values()]),
             np.array([p["approximate"] for p in self.points.values()]),
             adjust_terms.Parameters.stack_shapes(shapes), list(self.photos), list(self.points), shape_ids,
-            shape_kinds, shape_units=[KIND_TABLE[k].shape.units for k in shape_kinds])
+            shape_kinds, shape_units=[KIND_TABLE[k].shape.units for k in shape_kinds],
+            cameras=np.array([c.values for c in self.cameras.values()]).reshape(-1, 8), camera_ids=camera_ids)
         interiors = np.array([p["interior"] for p in self.photos.values()])
-        labels = [f"{a} on {b}" for a, b in zip(obs_point, obs_photo)]
-        collinearity = adjust_terms.Term("collinearity", [adjust_terms.Unknown("photo", k), adjust_terms.Unknown("point", j),
-                                                 adjust_terms.Observed(xy, sig), adjust_terms.Fixed(interiors[k])],
-                                labels, PHOTO_COORDINATES)
-        terms = [collinearity] + batch(records)
-        return params, terms, {"photo_index": k, "point_index": j, "shape_refs": shape_refs}
+        labels = np.array([f"{a} on {b}" for a, b in zip(obs_point, obs_photo)], dtype=object)
+        camera_of = np.array([camera_ids.index(p["camera"]) if p.get("camera") is not None else -1
+                              for p in self.photos.values()], dtype=int)[k]
+        plain = np.flatnonzero(camera_of < 0)
+        through = np.flatnonzero(camera_of >= 0)          # photo coordinates through a camera of add_camera
+        terms = []
+        if len(plain):
+            terms.append(adjust_terms.Term("collinearity", [adjust_terms.Unknown("photo", k[plain]),
+                                                            adjust_terms.Unknown("point", j[plain]),
+                                                            adjust_terms.Observed(xy[plain], sig[plain]),
+                                                            adjust_terms.Fixed(interiors[k[plain]])],
+                                           list(labels[plain]), PHOTO_COORDINATES))
+        if len(through):
+            terms.append(calibration.collinearity_term(k[through], j[through], xy[through], sig[through],
+                                                       camera_of[through], list(labels[through])))
+        order = np.r_[plain, through]                     # the observations in the order of the terms
+        terms += batch(records + calibration.camera_records(self.cameras))
+        return params, terms, {"photo_index": k[order], "point_index": j[order], "shape_refs": shape_refs,
+                               "order": order}
 
     def _check_coverage(self, k, j, photo_index, point_index):
         pairs = np.unique(np.column_stack([j, k]), axis=0)

@@ -7,6 +7,7 @@ from ..adjust import statistics as stats_module, terms as adj
 from ..generated.distances import point_point_distance
 from .attitude import GIMBAL_LOCK, near_gimbal_lock, opk_jacobian
 from .bundle_terms import PHOTO_COORDINATES
+from .calibration import calibration_report
 from .shapes import radius, radius_gradient
 
 __all__ = ["BundleResult"]
@@ -53,7 +54,12 @@ class BundleResult:
         self._alphas = (alpha, alpha0, beta0)
         self._statistics = None
         self.misclosures = self._misclosures()
-        self.photo_residuals = iteration.residuals[0]     # the collinearity term is first
+        # the photo coordinates: the collinearity term, then brown_collinearity (cameras), in info's order
+        self.photo_residuals = np.vstack([v for t, v in zip(iteration.linearization.layout.terms, iteration.residuals)
+                                          if t.kind == PHOTO_COORDINATES and t.name.endswith("collinearity")])
+        self.cameras = dict(getattr(bundle, "cameras", {}))
+        self.camera_values = {cid: P.cameras[c].copy() for c, cid in enumerate(P.camera_ids)}
+        self._calibration = None
         self.observation_index = info
         self.approach = {"ran": False}
 
@@ -69,6 +75,13 @@ class BundleResult:
             for label, s in zip(lt.term.labels, size):
                 out[label] = max(out.get(label, 0.0), float(s))
         return out
+
+    @property
+    def calibration(self):
+        """The self-calibration report (photolib.simultaneous.calibration.calibration_report), None without cameras."""
+        if self._calibration is None and self.cameras:
+            self._calibration = calibration_report(self)
+        return self._calibration
 
     @property
     def max_misclosure(self):

@@ -99,6 +99,7 @@ def datum_matrix(parameters, centre=None, size=None):
                                    np.zeros(shape.size), centre)
         shapes[rows, :shape.size] = J["orientation"].reshape(-1, shape.size, 7)
     G["shape"] = shapes * columns
+    G["camera"] = np.zeros(parameters.cameras.shape + (7,))   # a similarity leaves the interior orientation
     return G
 
 
@@ -116,7 +117,7 @@ def _single_rays(lin, G):
     tied = np.zeros(len(P.points), dtype=bool)
     for lt in lin.terms:
         points = [u.index for u in lt.term.unknowns if u.kind == "point"]
-        if lt.term.name == "collinearity":
+        if lt.term.name in ("collinearity", "brown_collinearity"):
             np.add.at(photos, points[0], 1)
             station[points[0]] = next(u.index for u in lt.term.unknowns if u.kind == "photo")
         elif lt.term.name != "point_coordinates":
