@@ -6,9 +6,10 @@ of the photo), projected by the generated ``brown_collinearity``.  Two
 geometries: ``"convergent"`` (a ring of stations looking at the field's centre
 with rolls of 0, 90, 180 and 270 degrees, over a field with relief: every
 calibration parameter is determinable) and ``"parallel"`` (a grid of stations
-looking straight down over nearly flat ground, all with the same roll: f
-cannot be told from the camera heights, the principal point hardly from the
-tilts).
+looking straight down from one height, all with the same roll: a stretch of
+the depths about the flight height changes f and leaves every image, so f is
+not determinable from the camera heights, whatever the relief; the
+principal point is hardly told from the tilts).
 """
 import numpy as np
 
@@ -36,7 +37,7 @@ def brown_project(exterior, camera, object_points):
     return -F
 
 
-def _stations(geometry, rng):
+def _stations(geometry, tilt):
     if geometry == "convergent":
         azimuth = np.radians(np.arange(0, 360, 30))
         ring = np.column_stack([22 * np.cos(azimuth), 22 * np.sin(azimuth), np.full(len(azimuth), 18.0)])
@@ -48,8 +49,7 @@ def _stations(geometry, rng):
     if geometry == "parallel":
         x, y = np.meshgrid(np.arange(-8.0, 8.1, 8.0), np.arange(-6.0, 6.1, 6.0))
         stations = np.column_stack([x.ravel(), y.ravel(), np.full(x.size, 30.0)])
-        targets = stations.copy()
-        targets[:, 2] = 0.0
+        targets = stations * np.r_[1.0 - np.tan(tilt) * 30.0 / 10.0, 1.0 - np.tan(tilt) * 30.0 / 10.0, 0.0]
         targets[:, 1] += 1e-6                     # straight down (look_at needs a horizontal right axis)
         return stations, targets, np.zeros(len(stations))
     raise ValueError(f"calibration_network: geometry must be 'convergent' or 'parallel', got {geometry!r}")
@@ -63,22 +63,27 @@ def _field(geometry, rng, n_points, relief):
 
 
 def calibration_network(seed=0, geometry="convergent", sigma=SIGMA_PHOTO, camera=TRUE_CAMERA, free=PARAMETERS,
-                        start=None, n_points=120, relief=None, perturb=(1e-3, 1e-2)):
+                        start=None, n_points=120, relief=None, perturb=(1e-3, 1e-2), tilt=0.0):
     """(Bundle, truth) of a simulated self-calibration network (see the module docstring).
 
     The bundle has one camera "C1" with the parameters ``free`` estimated,
-    starting from ``start`` (default: the true f and principal point, no
-    distortion); the photos start from the truth perturbed by ``perturb`` =
+    starting from ``start`` (default: the truth, with a free f 1 % long and
+    a free principal point and distortion at zero); the photos start from the truth perturbed by ``perturb`` =
     (radians, metres), the points by the metres; the photo coordinates carry
-    Gaussian noise ``sigma`` (seeded).  truth = {"photos", "points", "camera"}.
+    Gaussian noise ``sigma`` (seeded).  ``tilt`` (radians) turns the parallel
+    views towards the field's centre (about ``tilt`` for a station 10 m
+    off it): 0 is the exactly parallel case.  truth = {"photos", "points", "camera"}.
     """
     rng = np.random.default_rng(seed)
-    stations, targets, rolls = _stations(geometry, rng)
+    stations, targets, rolls = _stations(geometry, tilt)
     X = _field(geometry, rng, n_points, relief)
     ids = [f"q{j + 1}" for j in range(len(X))]
     exteriors = np.array([look_at(s, t, r) for s, t, r in zip(stations, targets, rolls)])
     camera = np.asarray(camera, dtype=float)
-    start = np.r_[camera[:3], np.zeros(5)] if start is None else np.asarray(start, dtype=float)
+    if start is None:
+        start = np.array([0.0 if p in free else c for p, c in zip(PARAMETERS, camera)])
+        start[0] = camera[0] * (1.01 if "f" in free else 1.0)
+    start = np.asarray(start, dtype=float)
     bundle = Bundle()
     bundle.add_camera("C1", start[0], start[1:3], dict(zip(PARAMETERS[3:], start[3:])), free=free)
     rows, seen = [], np.zeros(len(X), dtype=int)

@@ -25,12 +25,13 @@ from ..adjust import terms as adj
 from .bundle_terms import PHOTO_COORDINATES, BundleError, Record
 
 __all__ = ["PARAMETERS", "Camera", "make_camera", "check_cameras", "collinearity_term", "camera_records",
-           "calibration_report", "RHO_WARNING", "DETERMINABLE"]
+           "calibration_report", "describe_camera_defect", "RHO_WARNING", "DETERMINABLE"]
 
 PARAMETERS = ("f", "x0", "y0", "k1", "k2", "k3", "p1", "p2")
 RHO_WARNING = 0.95            # |rho| above this: a warning
 RHO_LARGE = 0.8               # correlations with the exterior orientation listed from this |rho|
-DETERMINABLE = 1e-3           # determinability 1 / (Q_ii N_ii) below this: not determinable
+DETERMINABLE = 1e-5           # determinability 1 / (Q_ii N_ii) below this (R > 0.999995): not determinable
+CAMERA_SHARE = 0.01           # a singular direction with this share in the camera parameters names them
 CAMERA_KIND = "camera parameter"
 
 
@@ -177,6 +178,31 @@ def calibration_report(result):
                                        f"|rho| > {RHO_WARNING}")
     out["exterior_correlations"] = _exterior_correlations(result, refs, names, sigma, out["warnings"])
     return out
+
+
+def describe_camera_defect(solution, unit_free):
+    """Words for a singular direction of the unit-free reduced system that moves camera parameters, or None.
+
+    Names the camera parameters in it and the exterior-orientation parameters of the photos that move with
+    them (f with the camera heights Zc over parallel views, the principal point with the tilts).
+    """
+    L, P = solution.L, solution.lin.parameters
+    if not L.n_cameras:
+        return None
+    n_y = 6 * L.n_photos
+    cams = unit_free[n_y:n_y + 6 * L.n_cameras * 2].reshape(L.n_cameras, -1)[:, :8]
+    if np.sum(cams ** 2) < CAMERA_SHARE * np.sum(unit_free[:6 * L.n_slots] ** 2):
+        return None
+    big = np.abs(cams) >= 0.3 * np.abs(cams).max()
+    named = [f"{PARAMETERS[i]} of camera {P.camera_ids[c]!r}" for c, i in zip(*np.nonzero(big))]
+    photos = unit_free[:n_y].reshape(-1, 6)
+    parts = ("omega", "phi", "kappa", "Xc", "Yc", "Zc")
+    share = np.sum(photos ** 2, axis=0)
+    moved = [parts[c] for c in np.flatnonzero(share >= 0.3 * share.max())] if share.max() > 0 else []
+    return (f"not determinable: {', '.join(named)}: the reduced normal equations are singular along a change of "
+            + (f"it together with {', '.join(moved)} of the photos" if moved else "it alone")
+            + " (parallel views from one height do not separate f from the camera heights, nor the principal "
+            "point from the tilts: give convergent views with rolls, control, or hold the parameter)")
 
 
 def _name(pair):

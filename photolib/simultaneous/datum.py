@@ -47,6 +47,7 @@ from ..adjust.terms import GlobalRows, Unknown, evaluate_term
 from ..generated import datum as _similarity
 from ..model.kinds import KIND_TABLE
 from ..model.transformations import TRANSFORMATIONS, in_words
+from .calibration import describe_camera_defect
 
 __all__ = ["DatumError", "DatumAnalysis", "datum_matrix", "analyse",
     "InnerConstraints", "MinimalConstraints", "Hold", "hold_point", "hold_photo", "hold_distance",
@@ -486,6 +487,9 @@ def describe_singular(solution):
     n_y = 6 * L.n_photos
     if np.sum(unit_free[6 * L.n_slots:] ** 2) > 0.5:          # the multipliers, after photos and cameras
         return solution.global_conflict(unit_free)
+    camera = describe_camera_defect(solution, unit_free)
+    if camera is not None:
+        return camera
     weakest = unit_free * scale
     photo_part = weakest[:n_y].reshape(-1, 6)
     share = np.sum(unit_free[:n_y].reshape(-1, 6) ** 2, axis=1)
