@@ -17,22 +17,27 @@ row and v down a column; the centre of the first (top-left) pixel is (0, 0), so 
 Models: ``pinhole``; ``brown`` (k1, k2, k3, p1, p2 in photo units about the principal point);
 ``opencv`` (k1, k2, p1, p2, k3 on normalized coordinates, converted to Brown:
 k1_B = k1/f^2, k2_B = k2/f^4, k3_B = k3/f^6, p1_B = p2/f, p2_B = -p1/f).
-A parameter is a number (known); ``{"value": v, "free": true}`` or ``{"value": v, "sigma": s}``
-is accepted by the format but needs self-calibration, which this version does not do yet: it is
-reported as an error.
+A parameter is a number (known), ``{"value": v, "free": true}`` (estimated from v) or
+``{"value": v, "sigma": s}`` (v observed with the a priori sigma s).  A camera with a free or
+observed parameter is *calibrated*: its photos keep the camera (``CALIBRATED`` in the returned
+data: {camera id: {"values": Brown (8,) in photo_length, "free": names, "sigma": {name: s}},
+"photos": {photo id: camera id}}) and their photo coordinates are only converted from pixels;
+the bundle estimates its parameters (self-calibration, photolib.simultaneous.calibration).
 """
 import numpy as np
 
 from ..generated.cameras import brown_collinearity
 from .checks import check_number, id_field, number_field, object_list, quote, short, type_name, unknown_fields, _label
 
-__all__ = ["CAMERA_FIELDS", "MODELS", "expand_cameras", "pixels_to_photo", "undistort"]
+__all__ = ["CAMERA_FIELDS", "MODELS", "CALIBRATED", "expand_cameras", "pixels_to_photo", "undistort"]
 
 CAMERA_FIELDS = ("id", "model", "unit", "width", "height", "pixel_pitch", "sensor_size", "principal_distance",
                  "principal_point", "distortion")
 MODELS = {"pinhole": (), "brown": ("k1", "k2", "k3", "p1", "p2"), "opencv": ("k1", "k2", "p1", "p2", "k3")}
 UNITS = ("px", "photo_length")
 NEWTON_STEPS = 30
+CALIBRATED = "_calibrated_cameras"        # the key of the calibrated cameras in expand_cameras's data
+BROWN = ("f", "x0", "y0", "k1", "k2", "k3", "p1", "p2")
 
 
 def pixels_to_photo(uv, width, height, pitch):
@@ -68,22 +73,28 @@ def undistort(xy, f, principal_point, brown):
     return ideal + principal_point, converged
 
 
-def _parameter(errors, where, raw, key, required=True, positive=False):
-    """A camera parameter: a number (known); free or sigma forms need self-calibration (error)."""
+def _parameter(errors, where, raw, key, required=True, positive=False, states=None, name=None):
+    """A camera parameter's value: a number (known), or free / with an a priori sigma (``states[name]`` set to
+    "free" or the sigma, in the parameter's own unit)."""
     if key not in raw or raw[key] is None:
         if required:
             errors.add(where, f"missing field {key!r}")
         return None
     value = raw[key]
     if isinstance(value, dict):
-        state = "free" if value.get("free") else "with an a priori sigma" if "sigma" in value else None
-        if state is None:
+        unknown_fields(errors, f"{where} {key}", value, ("value", "free", "sigma"))
+        if value.get("free") is not True and "sigma" not in value or (value.get("free") and "sigma" in value):
             errors.add(where, f"field {key!r} must be a number, {{\"value\": v, \"free\": true}} or "
                        f"{{\"value\": v, \"sigma\": s}}, got {short(value, 60)}")
-        else:
-            errors.add(where, f"field {key!r} is {state}: self-calibration (free or sigma camera parameters) "
-                       "is not available yet; give the calibrated value as a number")
-        return None
+            return None
+        number = check_number(errors, where, f"field {key!r} value", value.get("value"), positive=positive)
+        sigma = None if value.get("free") else check_number(errors, where, f"field {key!r} sigma", value["sigma"],
+                                                             positive=True)
+        if not value.get("free") and sigma is None:
+            return None
+        if states is not None:
+            states[name or key] = "free" if value.get("free") else sigma
+        return number
     return check_number(errors, where, f"field {key!r}", value, positive=positive)
 
 
@@ -124,13 +135,15 @@ def _camera(errors, where, raw):
     height = number_field(errors, where, raw, "height", required=unit == "px", positive=True, integer=True)
     pitch = _pitch(errors, where, raw, width, height) if unit == "px" or "pixel_pitch" in raw or "sensor_size" in raw \
         else None
-    f = _parameter(errors, where, raw, "principal_distance", positive=True)
+    states = {}
+    f = _parameter(errors, where, raw, "principal_distance", positive=True, states=states, name="f")
     pp_raw = raw.get("principal_point")
     pp = None
     if pp_raw is not None and (not isinstance(pp_raw, list) or len(pp_raw) != 2):
         errors.add(where, f"field 'principal_point' must be a list of 2 numbers, got {short(pp_raw, 60)}")
     elif pp_raw is not None:
-        pp = [_parameter(errors, where, {"principal_point": v}, "principal_point") for v in pp_raw]
+        pp = [_parameter(errors, where, {"principal_point": v}, "principal_point", states=states, name=n)
+              for v, n in zip(pp_raw, ("x0", "y0"))]
     distortion = raw.get("distortion") or {}
     if not isinstance(distortion, dict):
         errors.add(where, f"field 'distortion' must be an object, got {type_name(distortion)}")
@@ -138,7 +151,7 @@ def _camera(errors, where, raw):
     unknown_fields(errors, f"{where} distortion", distortion, MODELS[model])
     if model == "pinhole" and distortion:
         errors.add(where, "a pinhole camera has no distortion; use model \"brown\" or \"opencv\"")
-    coefficients = [_parameter(errors, f"{where} distortion", distortion, k, required=False) or 0.0
+    coefficients = [_parameter(errors, f"{where} distortion", distortion, k, required=False, states=states) or 0.0
                     for k in MODELS[model]]
     if f is None or (unit == "px" and pitch is None) or (pp is not None and None in pp):
         return cid, None
@@ -148,7 +161,24 @@ def _camera(errors, where, raw):
     pp = (0.0, 0.0) if pp is None else tuple(float(c) for c in pp)
     brown = brown_of_opencv(f, *coefficients) if model == "opencv" else tuple(coefficients) or (0.0,) * 5
     return cid, {"unit": unit, "width": width, "height": height, "pitch": pitch, "f": f,
-                 "principal_point": pp, "brown": np.array(brown, dtype=float)}
+                 "principal_point": pp, "brown": np.array(brown, dtype=float),
+                 "states": _brown_states(states, model, f, pitch if unit == "px" else 1.0)}
+
+
+def _brown_states(states, model, f, pitch):
+    """{Brown name: "free" or sigma in photo_length units} of a camera's free and observed parameters.
+
+    Pixels to photo_length: f, x0, y0 times the pitch.  OpenCV to Brown (module docstring):
+    k_n / f^2n, p1 <-> p2 swapped, divided by f (the sign does not change a sigma).
+    """
+    lengths = {"f": pitch, "x0": pitch, "y0": pitch}
+    opencv = {"k1": ("k1", f ** -2), "k2": ("k2", f ** -4), "k3": ("k3", f ** -6), "p1": ("p2", 1 / f),
+              "p2": ("p1", 1 / f)}
+    out = {}
+    for name, state in states.items():
+        brown, factor = opencv[name] if model == "opencv" and name in opencv else (name, lengths.get(name, 1.0))
+        out[brown] = state if state == "free" else state * factor
+    return out
 
 
 def _cameras(errors, data):
@@ -160,6 +190,8 @@ def _cameras(errors, data):
             errors.add(where, f"duplicate id {quote(cid)}")
         elif cid is not None:
             cameras[cid] = camera
+            if camera is not None:
+                camera["id"] = cid
     return cameras
 
 
@@ -215,7 +247,7 @@ def _photo_coordinates(errors, data, camera_of):
         if camera["unit"] == "px":
             xy, scale = pixels_to_photo(xy, camera["width"], camera["height"], camera["pitch"]), camera["pitch"]
         converged = np.ones(len(xy), bool)
-        if np.any(camera["brown"]):
+        if np.any(camera["brown"]) and not camera["states"]:     # a calibrated camera's distortion is adjusted
             xy, converged = undistort(xy, camera["f"], np.array(camera["principal_point"]), camera["brown"])
         for k, i in enumerate(indices):
             raw = dict(raw_list[i])
@@ -233,6 +265,14 @@ def _photo_coordinates(errors, data, camera_of):
     return out
 
 
+def _calibrated(camera):
+    """A calibrated camera for photolib.simultaneous.bundle.Bundle.add_camera (photo_length units)."""
+    values = [camera["f"], *camera["principal_point"], *camera["brown"]]
+    states = camera["states"]
+    return {"values": [float(v) for v in values], "free": [n for n in BROWN if states.get(n) == "free"],
+            "sigma": {n: float(s) for n, s in states.items() if s != "free"}}
+
+
 def expand_cameras(errors, data):
     """``data`` with its ``cameras`` block applied (a shallow copy), problems added to ``errors``.
 
@@ -247,6 +287,10 @@ def expand_cameras(errors, data):
         return data
     photos, camera_of = _photos(errors, data, _cameras(errors, data))
     out = {k: v for k, v in data.items() if k != "cameras"}
+    calibrated = {pid: c for pid, c in camera_of.items() if c["states"]}
+    if calibrated:
+        out[CALIBRATED] = {"photos": {pid: c["id"] for pid, c in calibrated.items()},
+                           "cameras": {c["id"]: _calibrated(c) for c in calibrated.values()}}
     if "photos" in data:
         out["photos"] = photos
     if "photo_coordinates" in data:

@@ -180,9 +180,15 @@ def model_from_stereo(stereo, title="", units=None, up=None):
 def to_bundle(project):
     """A :class:`photolib.simultaneous.bundle.Bundle` holding a validated :class:`Project` (SI units)."""
     bundle = Bundle()
+    for cid, c in project.cameras.items():              # self-calibration (photolib.simultaneous.calibration)
+        v = c["values"]
+        bundle.add_camera(cid, v[0], v[1:3], dict(zip(("k1", "k2", "k3", "p1", "p2"), v[3:])), c["free"], c["sigma"])
     for p in project.photos:
         exterior = None if p.exterior is None else [p.exterior[k] for k in EXTERIOR_ANGLES + EXTERIOR_POSITION]
-        bundle.add_photo(p.id, p.focal_length, p.principal_point, exterior=exterior)
+        if p.camera is not None:
+            bundle.add_photo(p.id, exterior=exterior, camera=p.camera)
+        else:
+            bundle.add_photo(p.id, p.focal_length, p.principal_point, exterior=exterior)
     for q in project.points:
         bundle.add_point(q.id, q.approximate)
     obs = project.photo_coordinates

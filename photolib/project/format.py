@@ -76,6 +76,7 @@ class Photo:
     principal_point: tuple = (0.0, 0.0)
     exterior: dict = None
     index: int = 0
+    camera: str = None            # a calibrated camera (Project.cameras), None: the interior orientation is known
 
 
 @dataclass
@@ -111,6 +112,7 @@ class Project:
     excluded: list = field(default_factory=list)        # project.exclusions.Exclusion: left out by "use": false
     checks: list = field(default_factory=list)          # check distances ("check": true), not adjusted
     check_origin: list = field(default_factory=list)    # where each check distance was written
+    cameras: dict = field(default_factory=dict)         # calibrated cameras {id: {values (8,) SI, free, sigma}}
 
     def photo_ids(self):
         return [p.id for p in self.photos]

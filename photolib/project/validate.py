@@ -12,7 +12,7 @@ from collections import Counter
 from operator import itemgetter
 
 from . import bulk
-from .cameras import expand_cameras
+from .cameras import CALIBRATED, expand_cameras
 from .checks import (Errors, id_field, id_problem, is_number, _label, number_field, object_list, quote, short,
                      sigma_field, text_field, type_name, unknown_fields, vector_field)
 from .control_fields import BAD, control_items, _point_control
@@ -104,11 +104,21 @@ def validate_project(data, source="<project>"):
               after=" once the entries with \"use\": false are left out" if excluded else "")
     errors.raise_if_any()
     control_points = [c for c, _ in point_control]
+    calibrated = data.get(CALIBRATED) or {"photos": {}, "cameras": {}}
+    for p in photos:
+        p.camera = calibrated["photos"].get(p.id)
     return Project(source=source, units=units, photos=photos, points=points, photo_coordinates=observations,
-                   control=control_points + control,
+                   cameras=_si_cameras(calibrated["cameras"], units.photo_to_m), control=control_points + control,
                    control_origin=[w for _, w in point_control] + origin,
                    options=options, title=data.get("title") or "", excluded=excluded,
                    checks=[c for c, _ in checked], check_origin=[w for _, w in checked])
+
+
+def _si_cameras(cameras, s):
+    """Calibrated cameras in metres of the photo: f, x0, y0 times s, k_n / s^2n, p / s (and their sigmas)."""
+    factor = dict(zip(("f", "x0", "y0", "k1", "k2", "k3", "p1", "p2"), (s, s, s, s ** -2, s ** -4, s ** -6, 1 / s, 1 / s)))
+    return {cid: {"values": [v * f for v, f in zip(c["values"], factor.values())], "free": list(c["free"]),
+                  "sigma": {n: v * factor[n] for n, v in c["sigma"].items()}} for cid, c in cameras.items()}
 
 
 def _held_photos(options):

@@ -8,6 +8,7 @@ from ..model.kinds import KIND_TABLE
 from ..simultaneous.datum import MinimalConstraints
 from ..simultaneous.shapes import radius as shape_radius
 from ..project.json_rows import JsonTable
+from .calibration import calibration_dict, calibration_section
 from .document import Display, Report, format_value, format_values, numeric_alignment
 
 __all__ = ["bundle_report", "bundle_result_dict", "bundle_result_sections"]
@@ -66,6 +67,7 @@ def bundle_report(project, result, largest=10, start=None):
     _control_section(report, project, result, show)
     _blunder_section(report, project, result, show, largest)
     _photos_section(report, result, show)
+    calibration_section(report, project, result)
     _shapes_section(report, result, show)
     _points_section(report, result, show)
     return report
@@ -417,6 +419,9 @@ def bundle_result_sections(project, result):
             photo["gimbal_lock"] = True
             photo["rotation_matrix"] = [[float(v) for v in row] for row in result.rotations[pid]]
         out["photos"].append(photo)
+    calibration = calibration_dict(project, result)
+    if calibration is not None:
+        out["calibration"] = calibration
     out["points"] = _point_rows(result, project.units.to_m)
     out["shapes"] = [{"name": name, "type": result.shape_kinds[name],
                       "parameters": _shape_parameters(params, KIND_TABLE[result.shape_kinds[name]].shape.units,

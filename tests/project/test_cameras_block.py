@@ -75,10 +75,11 @@ def test_opencv_camera_in_pixels_gives_ideal_photo_coordinates(rng):
 
 
 BAD_CAMERAS = {
-    "free principal distance": ({"principal_distance": {"value": 24.0, "free": True}},
-                                "is free: self-calibration"),
-    "a sigma on k1": ({"model": "brown", "distortion": {"k1": {"value": 0.0, "sigma": 1e-5}}},
-                      "with an a priori sigma: self-calibration"),
+    "free and a sigma": ({"principal_distance": {"value": 24.0, "free": True, "sigma": 0.1}},
+                         "must be a number, .*\"free\": true.* or"),
+    "a negative sigma on k1": ({"model": "brown", "distortion": {"k1": {"value": 0.0, "sigma": -1e-5}}},
+                               "field 'k1' sigma"),
+    "free without a value": ({"principal_distance": {"free": True}}, "field 'principal_distance' value"),
     "unknown model": ({"model": "fisheye"}, "unknown model \"fisheye\""),
     "pinhole with distortion": ({"distortion": {"k1": 1e-4}}, "unknown field|has no distortion"),
     "pixels without a pitch": ({"unit": "px", "width": 6000, "height": 4000},
@@ -155,3 +156,41 @@ def test_the_documented_pixel_project_is_the_documented_mm_project():
     # the pixels are printed to 0.001 px (6 nm) and the mm to 0.1 um
     np.testing.assert_allclose([o.xy for o in in_px.photo_coordinates], [o.xy for o in in_mm.photo_coordinates],
                                rtol=0, atol=6e-8)
+
+
+def test_a_project_in_pixels_with_free_camera_parameters_is_self_calibrated():
+    """The simulated convergent network as a project file in pixels, one shared Brown camera whose f, principal
+    point and distortion are free: noise-free, the result's calibration section gives the true camera in mm."""
+    from photolib.project.adjustment import adjust_project
+    from photolib.report.bundle import bundle_report, bundle_result_dict
+    from photolib.simulation.calibration import TRUE_CAMERA, calibration_network
+    from photolib.simultaneous.calibration import PARAMETERS
+
+    bundle, truth = calibration_network(seed=1, sigma=0.0)
+    pitch, width, height = 0.006, 6000, 4000                      # mm per pixel: 36 x 24 mm
+    mm = TRUE_CAMERA * 1e3 ** np.array([1, 1, 1, -2, -4, -6, -1, -1])   # metres of the photo -> mm
+    centre = np.array([(width - 1) / 2, (height - 1) / 2])
+    camera = {"id": "C1", "model": "brown", "unit": "px", "width": width, "height": height, "pixel_pitch": pitch,
+              "principal_distance": {"value": 1.01 * mm[0] / pitch, "free": True},
+              "principal_point": [{"value": float(centre[0]), "free": True}, {"value": float(centre[1]), "free": True}],
+              "distortion": {k: {"value": 0.0, "free": True} for k in PARAMETERS[3:]}}
+    names = ("omega", "phi", "kappa", "X", "Y", "Z")
+    photo_ids, point_ids, xy, _ = bundle.observation_arrays()
+    pixels = np.column_stack([xy[:, 0] * 1e3 / pitch + centre[0], centre[1] - xy[:, 1] * 1e3 / pitch])
+    data = {"format": "photolib-project", "version": 1, "units": {"length": "m", "photo_length": "mm", "angle": "rad"},
+            "cameras": [camera],
+            "photos": [{"id": pid, "camera": "C1", "exterior": dict(zip(names, map(float, p["exterior"])))}
+                       for pid, p in bundle.photos.items()],
+            "points": [{"id": q, "approximate": [float(c) for c in p["approximate"]]} for q, p in bundle.points.items()],
+            "photo_coordinates": [{"photo": p, "point": q, "x": float(u), "y": float(v), "sigma": 0.5}
+                                  for p, q, (u, v) in zip(photo_ids, point_ids, pixels)]}
+    project = validate_project(data, "px")
+    assert project.cameras["C1"]["free"] == list(PARAMETERS)
+    result, _ = adjust_project(project)
+    out = bundle_result_dict(project, result)["calibration"]
+    estimate = np.array([out["cameras"]["C1"][p]["value"] for p in PARAMETERS])
+    np.testing.assert_allclose(estimate, mm, rtol=1e-7)
+    assert out["units"]["k2"] == "mm^-4" and out["standard_deviations"] == "a priori"
+    assert np.array(out["correlation"]).shape == (8, 8)
+    assert all(out["cameras"]["C1"][p]["sigma"] > 0 for p in PARAMETERS)
+    assert "Camera calibration" in bundle_report(project, result).to_text()
