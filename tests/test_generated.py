@@ -480,6 +480,7 @@ DEGENERATE = {
     "cylinder_similarity": _degenerate_cylinder_similarity,
     "point_coordinates": _nearly_observed("object_point", "control_coordinates"),
     "observed_exterior": _nearly_observed("exterior_orientation", "exterior_observed"),
+    "observed_camera": _nearly_observed("camera", "camera_observed"),
     "point_similarity": _degenerate_similarity,
     "exterior_orientation_similarity": _degenerate_exterior_similarity,
     "sphere_similarity": _degenerate_similarity,
