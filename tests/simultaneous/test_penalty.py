@@ -43,7 +43,7 @@ def test_exact_step_is_the_bundles_bordered_step(network):
     held = Bundle.from_mission(m, control=[base, replace(gnomon, sigma=None)], approximations=approx)
     params, terms, _ = held.build(HELD)
     layout = Layout(params, terms)
-    photos, points, _ = DenseSolution(linearize(params, layout, zero_residuals(layout.terms)), []).corrections()
+    photos, points, *_ = DenseSolution(linearize(params, layout, zero_residuals(layout.terms)), []).corrections()
     theirs = np.array([(photos if kind == "photo" else points)[
         (params.photo_ids if kind == "photo" else params.point_ids).index(name), c] for kind, name, c in system.names])
     assert np.abs(ours - theirs).max() < 1e-8 * np.abs(theirs).max()

@@ -86,7 +86,7 @@ def test_correction_scales_by_the_units_of_the_shape_parameters():
                                [L, L, L, 1, 1, 1, L])
     P = terms.Parameters(np.zeros((0, 6)), np.zeros((0, 3)), terms.Parameters.stack_shapes([abcd, np.arange(7.0)]),
                          shape_units=[("length",) * 3 + ("length^2",), ("length",) * 3 + ("1",) * 3 + ("length",)])
-    _, _, scales = _unknown_scales(P, L)
+    _, _, scales, _ = _unknown_scales(P, L)
     assert scales.shape == (2, 7) and scales[0, 3] == 2 * L * (L + 5) and list(scales[1, 3:6]) == [1, 1, 1]
 
 
