@@ -139,3 +139,27 @@ def test_unknown_camera_of_a_photo():
     b = Bundle()
     with pytest.raises(BundleError, match="photo 'P1': unknown camera 'C9'"):
         b.add_photo("P1", camera="C9")
+
+
+def test_reduced_solution_with_cameras_is_the_dense_bordered_solution():
+    """The cameras as global blocks of the reduction (two slots after the photos, padding held by a unit diagonal)
+    give the corrections and cofactors of the whole bordered system solved at once."""
+    from photolib.adjust.layout import Layout
+    from photolib.adjust.reduction import DenseSolution, ReducedSolution
+    from photolib.adjust.terms import Unknown, linearize, zero_residuals
+    from photolib.simultaneous.datum import InnerConstraints
+
+    bundle, _ = calibration_network(seed=5, sigma=5e-6, n_points=60)
+    params, terms, _ = bundle.build()
+    layout = Layout(params, terms)
+    lin = linearize(params, layout, zero_residuals(layout.terms))
+    rows = InnerConstraints().rows(lin, 1)
+    reduced, dense = ReducedSolution(lin, rows), DenseSolution(lin, rows)
+    for a, b in zip(reduced.corrections(), dense.corrections()):
+        np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-9 * np.abs(b).max(initial=1e-300))
+    camera = layout.ref(Unknown("camera", [0]))
+    photo = layout.ref(Unknown("photo", [2]))
+    point = layout.ref(Unknown("point", [7]))
+    for r, c in ((camera, camera), (camera, photo), (point, camera)):
+        np.testing.assert_allclose(reduced.cofactor(r, c), dense.cofactor(r, c), rtol=1e-6,
+                                   atol=1e-7 * np.abs(dense.cofactor(r, c)).max())
