@@ -237,6 +237,12 @@ class BundleResult:
                          "defect: they act as control)" if self.surplus_constraints > 0 else ""))
             lines.append(self.datum.summary())
         lines += self.gimbal_lock_words()
+        if self.calibration is not None:
+            for cid, entry in self.calibration["cameras"].items():
+                lines.append(f"camera {cid!r}: " + ", ".join(
+                    f"{n} = {e['value']:.6g}" + (f" +- {e['sigma']:.2g}" if "sigma" in e else " (known)")
+                    for n, e in entry.items()))
+            lines += [f"  warning: {w}" for w in self.calibration["warnings"][:10]]
         if self.misclosures:
             worst = max(self.misclosures, key=self.misclosures.get)
             lines.append(f"largest constraint misclosure after adjustment: {self.max_misclosure:.2e} ({worst})")

@@ -163,3 +163,16 @@ def test_reduced_solution_with_cameras_is_the_dense_bordered_solution():
     for r, c in ((camera, camera), (camera, photo), (point, camera)):
         np.testing.assert_allclose(reduced.cofactor(r, c), dense.cofactor(r, c), rtol=1e-6,
                                    atol=1e-7 * np.abs(dense.cofactor(r, c)).max())
+
+
+def test_self_calibration_from_no_approximations():
+    """The paper's path to the approximations (relative orientation, resection, intersection) with the camera's
+    start values, then self-calibration: noise-free, the true camera."""
+    bundle, _ = calibration_network(seed=1, sigma=0.0)
+    for photo in bundle.photos.values():
+        photo["exterior"] = None
+    for point in bundle.points.values():
+        point["approximate"] = None
+    result = bundle.adjust()
+    np.testing.assert_allclose(result.camera_values["C1"], TRUE_CAMERA, rtol=1e-7)
+    assert "camera 'C1'" in result.summary()
