@@ -19,6 +19,7 @@ from ..project.files import format_json
 from ..project.format import DatumChoice
 from ..project.outputs import OutputError, plan_outputs, write_planned
 from ..project.validate import validate_model, validate_project
+from ..simulation.calibration import calibration_project_dict
 from ..simulation.mission import simulate_mission
 from ..simulation.stereo import CASES, case_scene, stereo_model, surface_scene
 
@@ -89,8 +90,13 @@ def _model_scenes():
 def scenes():
     """{scene name: (form, description)} of every scene ``simulate`` writes."""
     out = {name: ("photolib-project", what) for name, (what, _, _) in BUNDLE_SCENES.items()}
+    out["calibration"] = ("photolib-project", CALIBRATION_SCENE)
     out.update({name: ("photolib-model", what) for name, what in _model_scenes().items()})
     return out
+
+
+CALIBRATION_SCENE = ("14 convergent photos with rolls, one shared Brown camera in pixels whose f, principal point "
+                     "and distortion are free (self-calibration)")
 
 
 def add_arguments(parser):
@@ -167,8 +173,9 @@ def model_project(name, seed=0):
 
 def scene_dict(name, seed=0, approximations="none"):
     """The JSON-ready dict of scene ``name``, validated."""
-    if name in BUNDLE_SCENES:
-        data = project_to_dict(bundle_project(name, seed, approximations)[0])
+    if name in BUNDLE_SCENES or name == "calibration":
+        data = project_to_dict(bundle_project(name, seed, approximations)[0]) if name in BUNDLE_SCENES \
+            else calibration_project_dict(seed, approximations=approximations == "rough")
         validate_project(data, source=f"scene {name}")
     else:
         data = model_to_dict(model_project(name, seed)[0])

@@ -105,3 +105,46 @@ def calibration_network(seed=0, geometry="convergent", sigma=SIGMA_PHOTO, camera
     truth = {"photos": {pid: ext for (pid, _, _), ext in zip(rows, exteriors)},
              "points": {ids[j]: X[j] for j in np.flatnonzero(seen >= 2)}, "camera": camera}
     return bundle, truth
+
+
+#: the sensor of calibration_project_dict: 6000 x 4000 pixels of 6 micrometres (36 x 24 mm)
+PIXELS = (6000, 4000, 0.006)
+
+
+def calibration_project_dict(seed=0, sigma=SIGMA_PHOTO, approximations=True):
+    """A ``photolib-project`` dict (docs/project-format.md) of :func:`calibration_network`, convergent, in pixels.
+
+    One Brown camera "C1" in pixels whose f (1 % long), principal point (the image centre) and distortion
+    (zero) are free; photo coordinates in pixels (u right, v down, the first pixel's centre at (0, 0)) with
+    ``sigma`` metres of the photo as their sigma in pixels; ``approximations`` writes the perturbed
+    approximations of the network, else none (the adjustment finds them the paper's way).
+    """
+    bundle, _ = calibration_network(seed=seed, sigma=sigma)
+    width, height, pitch = PIXELS
+    centre = np.array([(width - 1) / 2, (height - 1) / 2])
+    f_mm = TRUE_CAMERA[0] * 1e3
+    free = lambda v: {"value": float(v), "free": True}
+    camera = {"id": "C1", "model": "brown", "unit": "px", "width": width, "height": height, "pixel_pitch": pitch,
+              "principal_distance": free(round(1.01 * f_mm / pitch, 3)),
+              "principal_point": [free(centre[0]), free(centre[1])],
+              "distortion": {k: free(0.0) for k in PARAMETERS[3:]}}
+    photo_ids, point_ids, xy, _ = bundle.observation_arrays()
+    u = xy[:, 0] * 1e3 / pitch + centre[0]
+    v = centre[1] - xy[:, 1] * 1e3 / pitch
+    names = ("omega", "phi", "kappa", "X", "Y", "Z")
+    photos = [{"id": pid, "camera": "C1"} for pid in bundle.photos]
+    points = [{"id": q} for q in bundle.points]
+    if approximations:
+        for photo, p in zip(photos, bundle.photos.values()):
+            photo["exterior"] = dict(zip(names, (round(float(e), 9) for e in p["exterior"])))
+        for point, p in zip(points, bundle.points.values()):
+            point["approximate"] = [round(float(c), 6) for c in p["approximate"]]
+    sigma_px = round((sigma if sigma > 0 else 1e-6) * 1e3 / pitch, 6)
+    return {"format": "photolib-project", "version": 1,
+            "title": f"simulated self-calibration network (seed {seed}): {len(photos)} convergent photos with "
+                     "rolls of 0, 90, 180, 270 degrees, one shared Brown camera in pixels, f, principal point and "
+                     "distortion free",
+            "units": {"length": "m", "photo_length": "mm", "angle": "rad"}, "cameras": [camera],
+            "photos": photos, "points": points,
+            "photo_coordinates": [{"photo": p, "point": q, "x": round(float(a), 6), "y": round(float(b), 6),
+                                   "sigma": sigma_px} for p, q, a, b in zip(photo_ids, point_ids, u, v)]}

@@ -163,33 +163,18 @@ def test_a_project_in_pixels_with_free_camera_parameters_is_self_calibrated():
     point and distortion are free: noise-free, the result's calibration section gives the true camera in mm."""
     from photolib.project.adjustment import adjust_project
     from photolib.report.bundle import bundle_report, bundle_result_dict
-    from photolib.simulation.calibration import TRUE_CAMERA, calibration_network
+    from photolib.simulation.calibration import TRUE_CAMERA, calibration_project_dict
     from photolib.simultaneous.calibration import PARAMETERS
 
-    bundle, truth = calibration_network(seed=1, sigma=0.0)
-    pitch, width, height = 0.006, 6000, 4000                      # mm per pixel: 36 x 24 mm
+    data = calibration_project_dict(seed=1, sigma=0.0)
+    assert data["cameras"][0]["unit"] == "px" and data["photo_coordinates"][0]["x"] > 100       # pixels
     mm = TRUE_CAMERA * 1e3 ** np.array([1, 1, 1, -2, -4, -6, -1, -1])   # metres of the photo -> mm
-    centre = np.array([(width - 1) / 2, (height - 1) / 2])
-    camera = {"id": "C1", "model": "brown", "unit": "px", "width": width, "height": height, "pixel_pitch": pitch,
-              "principal_distance": {"value": 1.01 * mm[0] / pitch, "free": True},
-              "principal_point": [{"value": float(centre[0]), "free": True}, {"value": float(centre[1]), "free": True}],
-              "distortion": {k: {"value": 0.0, "free": True} for k in PARAMETERS[3:]}}
-    names = ("omega", "phi", "kappa", "X", "Y", "Z")
-    photo_ids, point_ids, xy, _ = bundle.observation_arrays()
-    pixels = np.column_stack([xy[:, 0] * 1e3 / pitch + centre[0], centre[1] - xy[:, 1] * 1e3 / pitch])
-    data = {"format": "photolib-project", "version": 1, "units": {"length": "m", "photo_length": "mm", "angle": "rad"},
-            "cameras": [camera],
-            "photos": [{"id": pid, "camera": "C1", "exterior": dict(zip(names, map(float, p["exterior"])))}
-                       for pid, p in bundle.photos.items()],
-            "points": [{"id": q, "approximate": [float(c) for c in p["approximate"]]} for q, p in bundle.points.items()],
-            "photo_coordinates": [{"photo": p, "point": q, "x": float(u), "y": float(v), "sigma": 0.5}
-                                  for p, q, (u, v) in zip(photo_ids, point_ids, pixels)]}
     project = validate_project(data, "px")
     assert project.cameras["C1"]["free"] == list(PARAMETERS)
     result, _ = adjust_project(project)
     out = bundle_result_dict(project, result)["calibration"]
     estimate = np.array([out["cameras"]["C1"][p]["value"] for p in PARAMETERS])
-    np.testing.assert_allclose(estimate, mm, rtol=1e-7)
+    np.testing.assert_allclose(estimate, mm, rtol=1e-5)         # the pixel coordinates are written to 1e-6 px
     assert out["units"]["k2"] == "mm^-4" and out["standard_deviations"] == "a priori"
     assert np.array(out["correlation"]).shape == (8, 8)
     assert all(out["cameras"]["C1"][p]["sigma"] > 0 for p in PARAMETERS)
