@@ -5,6 +5,8 @@ import math
 import numpy as np
 
 from ..model.kinds import KIND_TABLE
+from ..simultaneous.bundle_terms import PHOTO_COORDINATES
+from ..simultaneous.calibration import CAMERA_KIND
 from ..simultaneous.datum import MinimalConstraints
 from ..simultaneous.shapes import radius as shape_radius
 from ..project.json_rows import JsonTable
@@ -21,11 +23,16 @@ def value_unit(kind):
     return "angle" if unit == "angle" else "length"
 
 
+def is_photo_coordinates(observation):
+    """True for the photo coordinates (collinearity, or brown_collinearity through a calibrated camera)."""
+    return observation.kind == PHOTO_COORDINATES
+
+
 def observation_unit(observation, component):
     """The unit ("photo", "length", "angle") of an observed component of an observation group
     (photolib.adjust.statistics): photo coordinates; an observed exterior orientation's angles, then
     lengths; every other the value unit of its control kind (:func:`value_unit`)."""
-    if observation.condition == "collinearity":
+    if is_photo_coordinates(observation):
         return "photo"
     if observation.condition == "observed_exterior":
         index = int(component.rsplit("[", 1)[1].rstrip("]")) if "[" in component else 3
@@ -221,7 +228,7 @@ def observed_control(project, result):
     """(observation group, instance i, component c, its label, its component name) of every observed
     control component that is a real measurement (:func:`real_components`), photo coordinates left out."""
     for o in result.statistics.observations:
-        if o.condition == "collinearity":
+        if is_photo_coordinates(o) or o.kind == CAMERA_KIND:    # camera parameters: the calibration section
             continue
         real = real_components(project, o)
         for i, label in enumerate(o.labels):
@@ -479,7 +486,7 @@ def _photo_coordinate_rows(project, observations, to_photo):
 def _observation_rows(project, result, show):
     """Residuals, redundancy numbers, w and MDB of photo coordinates and of the observed control."""
     control_rows = []
-    collinearity = [o for o in result.statistics.observations if o.condition == "collinearity"]
+    collinearity = [o for o in result.statistics.observations if is_photo_coordinates(o)]
     photo_rows = _photo_coordinate_rows(project, collinearity, project.units.photo_to_m)
     for o, i, c, label, component in observed_control(project, result):
         unit = observation_unit(o, component)

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..model.geometry import error_ellipses
 from ..plots.common import PLAIN_TEXT, draw_ellipses
-from .bundle import real_components
+from .bundle import is_photo_coordinates, real_components
 from .document import Display
 from .orientation import transformed_points
 
@@ -118,7 +118,7 @@ def _residuals_by_photo(project, result):
     observed = {(o.point, o.photo): o.xy for o in project.photo_coordinates}
     rows = {}
     for o in result.statistics.observations:
-        if o.condition != "collinearity":
+        if not is_photo_coordinates(o):
             continue
         for label, v in zip(o.labels, o.residuals):
             point, photo = label.split(" on ", 1)

@@ -20,7 +20,7 @@ import numpy as np
 from ..adjust.errors import AdjustmentError
 from ..adjust.statistics import normal_quantile
 from ..project.adjustment import adjust_project
-from .bundle import observation_unit, real_components
+from .bundle import is_photo_coordinates, observation_unit, real_components
 
 __all__ = ["Removal", "Snooping", "SnoopingError", "largest_w_critical", "snoop"]
 
@@ -82,7 +82,7 @@ def _largest(project, result):
 def _without(project, o, i):
     """The project without the observation of instance ``i`` of ``o`` (a whole image point or control item)."""
     label = o.labels[i]
-    if o.condition == "collinearity":
+    if is_photo_coordinates(o):
         point, photo = label.split(" on ", 1)
         kept = [p for p in project.photo_coordinates if not (p.point == point and p.photo == photo)]
         return replace(project, photo_coordinates=kept)

@@ -38,7 +38,7 @@ def old_photo_rows(project, result, show):
     photo_rows = []
     index = {(o.point, o.photo): o for o in project.photo_coordinates}
     for o in result.statistics.observations:
-        if o.condition != "collinearity":
+        if o.kind != "photo coordinates":
             continue
         for i, label in enumerate(o.labels):
             point, photo = label.split(" on ", 1)
