@@ -47,6 +47,7 @@ from ..leastsquares.terms import GlobalRows, Unknown, evaluate_term
 from ..generated import datum as _similarity
 from ..model.kinds import KIND_TABLE
 from ..model.transformations import TRANSFORMATIONS, in_words
+from .calibration import describe_camera_defect
 
 __all__ = ["DatumError", "DatumAnalysis", "datum_matrix", "analyse",
     "InnerConstraints", "MinimalConstraints", "Hold", "hold_point", "hold_photo", "hold_distance",
@@ -99,6 +100,7 @@ def datum_matrix(parameters, centre=None, size=None):
                                    np.zeros(shape.size), centre)
         shapes[rows, :shape.size] = J["orientation"].reshape(-1, shape.size, 7)
     G["shape"] = shapes * columns
+    G["camera"] = np.zeros(parameters.cameras.shape + (7,))   # a similarity leaves the interior orientation
     return G
 
 
@@ -116,7 +118,7 @@ def _single_rays(lin, G):
     tied = np.zeros(len(P.points), dtype=bool)
     for lt in lin.terms:
         points = [u.index for u in lt.term.unknowns if u.kind == "point"]
-        if lt.term.name == "collinearity":
+        if lt.term.name in ("collinearity", "brown_collinearity"):
             np.add.at(photos, points[0], 1)
             station[points[0]] = next(u.index for u in lt.term.unknowns if u.kind == "photo")
         elif lt.term.name != "point_coordinates":
@@ -483,8 +485,11 @@ def describe_singular(solution):
     w, V = np.linalg.eigh(solution.S * scale[:, None] * scale[None, :])
     unit_free = V[:, np.argmin(np.abs(w))]
     n_y = 6 * L.n_photos
-    if np.sum(unit_free[n_y:] ** 2) > 0.5:
+    if np.sum(unit_free[6 * L.n_slots:] ** 2) > 0.5:          # the multipliers, after photos and cameras
         return solution.global_conflict(unit_free)
+    camera = describe_camera_defect(solution, unit_free)
+    if camera is not None:
+        return camera
     weakest = unit_free * scale
     photo_part = weakest[:n_y].reshape(-1, 6)
     share = np.sum(unit_free[:n_y].reshape(-1, 6) ** 2, axis=1)

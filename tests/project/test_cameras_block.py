@@ -75,10 +75,11 @@ def test_opencv_camera_in_pixels_gives_ideal_photo_coordinates(rng):
 
 
 BAD_CAMERAS = {
-    "free principal distance": ({"principal_distance": {"value": 24.0, "free": True}},
-                                "is free: self-calibration"),
-    "a sigma on k1": ({"model": "brown", "distortion": {"k1": {"value": 0.0, "sigma": 1e-5}}},
-                      "with an a priori sigma: self-calibration"),
+    "free and a sigma": ({"principal_distance": {"value": 24.0, "free": True, "sigma": 0.1}},
+                         "must be a number, .*\"free\": true.* or"),
+    "a negative sigma on k1": ({"model": "brown", "distortion": {"k1": {"value": 0.0, "sigma": -1e-5}}},
+                               "field 'k1' sigma"),
+    "free without a value": ({"principal_distance": {"free": True}}, "field 'principal_distance' value"),
     "unknown model": ({"model": "fisheye"}, "unknown model \"fisheye\""),
     "pinhole with distortion": ({"distortion": {"k1": 1e-4}}, "unknown field|has no distortion"),
     "pixels without a pitch": ({"unit": "px", "width": 6000, "height": 4000},
@@ -155,3 +156,26 @@ def test_the_documented_pixel_project_is_the_documented_mm_project():
     # the pixels are printed to 0.001 px (6 nm) and the mm to 0.1 um
     np.testing.assert_allclose([o.xy for o in in_px.photo_coordinates], [o.xy for o in in_mm.photo_coordinates],
                                rtol=0, atol=6e-8)
+
+
+def test_a_project_in_pixels_with_free_camera_parameters_is_self_calibrated():
+    """The simulated convergent network as a project file in pixels, one shared Brown camera whose f, principal
+    point and distortion are free: noise-free, the result's calibration section gives the true camera in mm."""
+    from photolib.project.adjustment import adjust_project
+    from photolib.report.bundle import bundle_report, bundle_result_dict
+    from photolib.simulation.calibration import TRUE_CAMERA, calibration_project_dict
+    from photolib.simultaneous.calibration import PARAMETERS
+
+    data = calibration_project_dict(seed=1, sigma=0.0)
+    assert data["cameras"][0]["unit"] == "px" and data["photo_coordinates"][0]["x"] > 100       # pixels
+    mm = TRUE_CAMERA * 1e3 ** np.array([1, 1, 1, -2, -4, -6, -1, -1])   # metres of the photo -> mm
+    project = validate_project(data, "px")
+    assert project.cameras["C1"]["free"] == list(PARAMETERS)
+    result, _ = adjust_project(project)
+    out = bundle_result_dict(project, result)["calibration"]
+    estimate = np.array([out["cameras"]["C1"][p]["value"] for p in PARAMETERS])
+    np.testing.assert_allclose(estimate, mm, rtol=1e-5)         # the pixel coordinates are written to 1e-6 px
+    assert out["units"]["k2"] == "mm^-4" and out["standard_deviations"] == "a priori"
+    assert np.array(out["correlation"]).shape == (8, 8)
+    assert all(out["cameras"]["C1"][p]["sigma"] > 0 for p in PARAMETERS)
+    assert "Camera calibration" in bundle_report(project, result).to_text()
