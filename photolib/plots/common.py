@@ -275,7 +275,7 @@ def plot_error_bars(labels, series, tolerance=None, ax=None, floor=1e-18):
     ax.set_yticks(y, labels, fontsize=8)
     ax.set_ylim(len(labels) - 0.5, -0.5)
     ax.grid(axis="x", alpha=0.3)
-    ax.legend(fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=len(series), frameon=False)
+    ax.legend(fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=min(2, len(series)), frameon=False)
     if floored:
         ax.text(1.0, -0.06, f"errors below {floor:.0e} (exact zeros) drawn at {floor:.0e}",
                 transform=ax.transAxes, ha="right", va="top", fontsize=7)
