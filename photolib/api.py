@@ -16,7 +16,7 @@ import numpy as np
 
 from .project.adjustment import adjust_project
 from .project.files import read_project
-from .project.json_rows import JsonTable
+from .project.json_rows import plain
 from .report.review import project_report, project_result
 
 __all__ = ["read_project", "adjust", "Adjustment"]
@@ -45,7 +45,7 @@ class Adjustment:
     def to_dict(self):
         """The ``photolib-result`` dict, the content of ``photolib adjust --out``."""
         if self._dict is None:
-            self._dict = _plain(project_result(self.project, self.result))
+            self._dict = plain(project_result(self.project, self.result))
         return self._dict
 
     @property
@@ -75,11 +75,6 @@ class Adjustment:
                 "v": _array([[r["vx"], r["vy"]] for r in rows], 2),
                 "redundancy_number": _array([r["redundancy_number"] for r in rows], 2),
                 "w": _array([r["w"] for r in rows], 2)}
-
-
-def _plain(result):
-    """The result dict with its column sections (photolib.project.json_rows.JsonTable) as lists of dicts."""
-    return {key: value.dicts() if isinstance(value, JsonTable) else value for key, value in result.items()}
 
 
 def _number(value):

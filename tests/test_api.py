@@ -32,7 +32,8 @@ def test_the_readme_script_equals_the_command(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(ROOT)
     scope = {}
     exec(compile(readme_script(), "README.md", "exec"), scope)
-    assert "sigma0" in capsys.readouterr().out or "σ0" in capsys.readouterr().out or True
+    printed = capsys.readouterr().out
+    assert printed.startswith("Bundle adjustment of") and "test of s0 = 1" in printed   # the report, as text
     expected = command_result("surface_held.json", tmp_path)
     rows = expected["points"]
     assert scope["points"]["id"] == [r["id"] for r in rows]

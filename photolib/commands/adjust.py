@@ -10,7 +10,6 @@ failed, exit code 1.
 """
 import argparse
 import gc
-import inspect
 import sys
 import time
 import traceback
@@ -72,13 +71,6 @@ def progress_printer(quiet):
                     f"{entry.get('max_correction', float('nan')):.3e}, s0 {sigma0:.4f} "
                     f"({time.perf_counter() - start:.1f} s)")
     return progress
-
-
-def call_with_progress(function, progress, **kwargs):
-    """``function(**kwargs)``, passing ``progress`` when the function accepts it."""
-    if progress is not None and "progress" in inspect.signature(function).parameters:
-        kwargs["progress"] = progress
-    return function(**kwargs)
 
 
 def fail(source, what, exc, show_traceback=False, context=""):

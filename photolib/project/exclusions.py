@@ -11,6 +11,8 @@ distance* (Metashape's check scale bars are the model): :func:`leave_out`
 moves it from the control to ``checks``, and the report gives the adjusted
 minus known difference with its standard deviation.
 """
+from collections import namedtuple
+
 from .checks import _label, quote, type_name
 
 __all__ = ["Exclusion", "flags", "leave_out"]
@@ -19,15 +21,8 @@ LABEL_KEYS = {"photos": ("id",), "photo_coordinates": ("photo", "point"), "contr
 WHAT = {"photos": "photo", "photo_coordinates": "photo coordinate", "control": "control item"}
 
 
-class Exclusion(tuple):
-    """(where in the file, what) of one entry left out by ``"use": false``."""
-    __slots__ = ()
-
-    def __new__(cls, where, what):
-        return super().__new__(cls, (where, what))
-
-    where = property(lambda self: self[0])
-    what = property(lambda self: self[1])
+#: (where in the file, what) of one entry left out by ``"use": false``
+Exclusion = namedtuple("Exclusion", "where what")
 
 
 def _flag(errors, where, raw, key):

@@ -14,7 +14,12 @@ from json.encoder import encode_basestring
 
 import numpy as np
 
-__all__ = ["JsonTable"]
+__all__ = ["JsonTable", "plain"]
+
+
+def plain(sections):
+    """A result dict with its :class:`JsonTable` sections as lists of dicts (what ``json.loads`` gives)."""
+    return {key: value.dicts() if isinstance(value, JsonTable) else value for key, value in sections.items()}
 
 
 class JsonTable:

@@ -9,7 +9,7 @@ from ..simultaneous.bundle_terms import PHOTO_COORDINATES
 from ..simultaneous.calibration import CAMERA_KIND
 from ..simultaneous.datum import MinimalConstraints
 from ..simultaneous.shapes import radius as shape_radius
-from ..project.json_rows import JsonTable
+from ..project.json_rows import JsonTable, plain
 from .calibration import calibration_dict, calibration_section
 from .document import Display, Report, format_value, format_values, numeric_alignment
 
@@ -380,8 +380,7 @@ def _finite_or_none(value):
 
 def bundle_result_dict(project, result):
     """The ``photolib-result`` dict of a bundle adjustment (see docs/project-format.md)."""
-    return {key: value.dicts() if isinstance(value, JsonTable) else value
-            for key, value in bundle_result_sections(project, result).items()}
+    return plain(bundle_result_sections(project, result))
 
 
 def bundle_result_sections(project, result):
